@@ -1,0 +1,1 @@
+"""Module programs: controllers that see only a module's local face view."""

@@ -1,0 +1,242 @@
+"""Ishida's neighbour-only Turing-pattern controller, vectorised over modules.
+
+Every function here is one piece of the module program of the paper and of
+``shared/spec/reference-model.md``. Each reads only a `FaceView` (what is on the module's six
+faces, its light sensing) and the module's own state, and draws its randomness from the numpy
+`Generator` it is handed. The same code drives the hex lattice and the Pymunk disks.
+
+Arrays of module state (token counts, potentials) are indexed by module, like the substrate's;
+a view's ``rows`` say which modules it describes and ``view.messages(values)`` reads what the
+neighbour on each face broadcasts.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from physswarm.view import FACE_DIRECTIONS, FACES, LIGHT_LIT, LIGHT_SHADOWED, FaceView
+
+#: Weight of a neighbour on face k for a move through face d, by (k - d) mod 6: neighbours
+#: beside the target pull (+0.866), those behind hold back (-0.866, -1). (k = d is empty.)
+DIRECTION_WEIGHT = np.array([0.0, 0.866, -0.866, -1.0, -0.866, 0.866])
+
+
+@dataclass(frozen=True)
+class TuringParams:
+    """The controller's parameters, the same on every module (world keys of the same name)."""
+
+    p: float = 8.0
+    l: float = 10.0
+    r: float = 1.0
+    w: float = 0.2
+    X: int = 20
+    rounds: int = 20
+    exchange: str = "clean"  # "clean" simultaneous rule, or the published "program" variant
+    guard: str = "program"  # guard at 2-3 neighbours ("program") or at every count ("every")
+    dormancy: str = "fixed"  # P < 0 ("fixed") or P < t, t uniform integer in dormancy_range
+    dormancy_range: tuple[int, int] = (-7, 1)
+    shadow_transmission: float = 1.0
+
+    @classmethod
+    def from_world(cls, params: dict) -> "TuringParams":
+        return cls(
+            p=params["p"], l=params["l"], r=params["r"], w=params["w"], X=params["X"],
+            rounds=params["rounds"], exchange=params["exchange"], guard=params["guard"],
+            dormancy=params["dormancy"], dormancy_range=tuple(params["dormancy_range"]),
+            shadow_transmission=params["shadow_transmission"],
+        )
+
+
+# --- step 3: potential by token exchange --------------------------------------------------
+
+
+def exchange_tokens(view: FaceView, n_modules: int, params: TuringParams, rng: np.random.Generator
+                    ) -> np.ndarray:
+    """Token counts after `params.rounds` exchange rounds among the view's modules.
+
+    Returns (n_modules, X) counts; column v-1 counts tokens of value v; rows outside the view
+    stay zero. Every round each module picks one face uniformly at random and, if an active
+    module is there, adds what that neighbour held at the start of the round, one value older.
+    """
+    rows, X = view.rows, params.X
+    counts = np.zeros((n_modules, X))
+    counts[rows, 0] = 1.0
+    program = params.exchange == "program"
+    received = np.zeros((n_modules, X)) if program else counts
+    picks = rng.integers(0, FACES, size=(params.rounds, rows.size))
+    for round_picks in picks:
+        source = view.neighbour[np.arange(rows.size), round_picks]
+        readers = source >= 0
+        if program:
+            readers &= _first_reader_only(source, view.scan_rank)
+        reading, source = rows[readers], source[readers]
+        aged = counts[source, :-1]  # values above X drop out
+        if program:
+            # The program accumulates into a buffer never cleared and then replaces the counts
+            # by it: the module's own first token is gone after round one.
+            received[reading, 1:] += aged
+            counts = received.copy()
+        else:
+            updated = counts.copy()
+            updated[reading, 1:] += aged
+            counts = updated
+    return counts
+
+
+def _first_reader_only(source: np.ndarray, scan_rank: np.ndarray) -> np.ndarray:
+    """Mask keeping, for each neighbour read this round, only the reader first in scan order."""
+    keep = np.zeros(source.size, dtype=bool)
+    valid = np.flatnonzero(source >= 0)
+    if valid.size:
+        order = valid[np.lexsort((scan_rank[valid], source[valid]))]
+        first = np.r_[True, source[order][1:] != source[order][:-1]]
+        keep[order[first]] = True
+    return keep
+
+
+def potential(counts: np.ndarray, w: float) -> np.ndarray:
+    """P = (tokens of value 1..X/2) - w * (tokens of value 1..X): > 0 inside a spot."""
+    half = counts.shape[1] // 2
+    return counts[:, :half].sum(axis=1) - w * counts.sum(axis=1)
+
+
+# --- step 4: revival; step 6: dormancy; dormant random walk --------------------------------
+
+
+def revives(view: FaceView) -> np.ndarray:
+    """A dormant module with an active module on any face becomes active."""
+    return view.occupied.any(axis=1)
+
+
+def goes_dormant(own_potential: np.ndarray, params: TuringParams, rng: np.random.Generator
+                 ) -> np.ndarray:
+    """An active module whose potential is below the threshold goes dormant."""
+    if params.dormancy == "random":
+        lo, hi = params.dormancy_range
+        return own_potential < rng.integers(lo, hi + 1, size=own_potential.size)
+    return own_potential < 0.0
+
+
+def dormant_steps(view: FaceView, pick: np.ndarray) -> np.ndarray:
+    """A dormant module walks to a uniformly chosen empty face (-1: none, stays).
+
+    `pick` is one uniform draw in [0, 1) per module (see `draw_uniform`).
+    """
+    return _choose_face(view.empty, pick)
+
+
+def draw_uniform(rng: np.random.Generator, n: int) -> np.ndarray:
+    """One uniform draw in [0, 1) per module, to be handed to a decision."""
+    return rng.random(n)
+
+
+def draw_move_noise(rng: np.random.Generator, n: int) -> np.ndarray:
+    """Per module: [uniform draw for the candidate, random-force draw u in {-1, 0, 1}]."""
+    return np.stack([rng.random(n), rng.integers(-1, 2, size=n).astype(float)], axis=1)
+
+
+def _choose_face(allowed: np.ndarray, pick: np.ndarray) -> np.ndarray:
+    """The face chosen uniformly among `allowed` ones with draw `pick`; -1 where none is."""
+    count = allowed.sum(axis=1)
+    nth = np.minimum((pick * count).astype(np.int64), np.maximum(count - 1, 0))
+    face = (np.cumsum(allowed, axis=1) > nth[:, None]).argmax(axis=1)
+    return np.where(count > 0, face, -1)
+
+
+# --- step 5: the decision to move ----------------------------------------------------------
+
+
+def allowed_targets(view: FaceView, guard: str = "program") -> np.ndarray:
+    """(n, 6) faces a module may move into: candidates left by the connectivity guard.
+
+    A candidate is an empty face next to an occupied one. The guard (at 2 or 3 occupied faces,
+    or at every count with guard="every") lets a module move only if its neighbours form one
+    contiguous run, or two runs with a single empty face between them on one side, which is
+    then the only allowed target. Neighbours on adjacent faces count as one run only if they
+    touch each other (`view.linked`), which on the lattice they always do.
+    """
+    occ, empty = view.occupied, view.empty
+    left, right = np.roll(occ, 1, axis=1), np.roll(occ, -1, axis=1)  # faces k-1 and k+1
+    candidates = empty & (left | right)
+    n_occ = occ.sum(axis=1)
+    joined_to_previous = np.roll(view.linked, 1, axis=1)  # faces k-1 and k touch
+    runs = (occ & ~joined_to_previous).sum(axis=1)
+    runs = np.where((runs == 0) & (n_occ > 0), 1, runs)  # a closed ring is one run
+    gap_fillers = empty & left & right
+    guarded = (n_occ >= 2) & (n_occ <= 3) if guard == "program" else np.ones_like(n_occ, bool)
+    allowed = np.where(guarded[:, None] & (runs == 2)[:, None], gap_fillers, candidates)
+    return allowed & ~(guarded & (runs >= 3))[:, None]
+
+
+def light_term(view: FaceView, target: np.ndarray, params: TuringParams) -> np.ndarray:
+    """Light's contribution to the force towards face `target` (0 in a wall shadow / no light).
+
+    v_max is the largest positive dot product of the light direction with the six faces, at
+    face f: a target on f or beside it gains v_max * l, any other loses v_max / l.
+    """
+    dots = view.light_dir @ FACE_DIRECTIONS.T  # (n, 6)
+    best = dots.argmax(axis=1)
+    v_max = np.maximum(dots.max(axis=1), 0.0)
+    toward = ((target - best) % FACES)
+    toward = (toward <= 1) | (toward == FACES - 1)
+    term = np.where(toward, v_max * params.l, -v_max / params.l)
+    exposure = np.select([view.light == LIGHT_LIT, view.light == LIGHT_SHADOWED],
+                         [1.0, params.shadow_transmission], 0.0)
+    return term * exposure
+
+
+def move_force(view: FaceView, own_potential: np.ndarray, neighbour_potential: np.ndarray,
+               target: np.ndarray, random_u: np.ndarray, params: TuringParams) -> np.ndarray:
+    """Total force towards face `target`: potential attraction + light + random.
+
+    Potential term: sum over occupied faces k of c(k - d) * (1 + p * (P_k - P_i) / P_i).
+    Only meaningful where own_potential > 0 (others never move).
+    """
+    k = np.arange(FACES)[None, :]
+    weight = DIRECTION_WEIGHT[(k - target[:, None]) % FACES]
+    safe_own = np.where(own_potential > 0, own_potential, 1.0)[:, None]
+    pull = weight * (1.0 + params.p * (neighbour_potential - safe_own) / safe_own)
+    attraction = np.where(view.occupied, pull, 0.0).sum(axis=1)
+    return attraction + light_term(view, target, params) + params.r * random_u
+
+
+def choose_moves(view: FaceView, potential_of: np.ndarray, noise: np.ndarray,
+                 params: TuringParams) -> np.ndarray:
+    """The face each module of the view moves through this step, -1 if it stays.
+
+    `potential_of` holds every module's potential (own and broadcast); `noise` is
+    `draw_move_noise` for the view's rows.
+    """
+    own = potential_of[view.rows]
+    target = _choose_face(allowed_targets(view, params.guard), noise[:, 0])
+    has_target = target >= 0
+    force = move_force(view, own, view.messages(potential_of), np.maximum(target, 0),
+                       noise[:, 1], params)
+    moves = has_target & (own > 0) & (force > 0)
+    return np.where(moves, target, -1)
+
+
+class TuringController:
+    """The module program as one object a substrate drives through the phases of a step."""
+
+    def __init__(self, params: TuringParams):
+        self.params = params
+
+    def potentials(self, view: FaceView, n_modules: int, rng: np.random.Generator) -> np.ndarray:
+        """Step 3: every module's potential (0 outside the view)."""
+        return potential(exchange_tokens(view, n_modules, self.params, rng), self.params.w)
+
+    revives = staticmethod(revives)
+    dormant_steps = staticmethod(dormant_steps)
+    draw_uniform = staticmethod(draw_uniform)
+    draw_move_noise = staticmethod(draw_move_noise)
+
+    def moves(self, view: FaceView, potential_of: np.ndarray, noise: np.ndarray) -> np.ndarray:
+        """Step 5: the face each module of the view moves through, -1 to stay."""
+        return choose_moves(view, potential_of, noise, self.params)
+
+    def goes_dormant(self, own_potential: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+        """Step 6."""
+        return goes_dormant(own_potential, self.params, rng)

@@ -1,0 +1,166 @@
+"""The paper's own world: modules on a periodic 100 x 100 odd-r hex lattice.
+
+One time step follows ``shared/spec/reference-model.md``: dormant random walk, light field,
+token exchange, revival, asynchronous movement, dormancy. Modules act one at a time in a fresh
+random order; the sequence is run in rounds of modules that are more than two cells from every
+module still waiting before them. A move changes only cells within one of the mover, so a
+module's view (its six faces) can be changed only by a mover within two cells: each round gives
+exactly the result of acting one at a time in that order, with numpy doing a round at once.
+"""
+
+from __future__ import annotations
+
+from typing import Callable
+
+import numpy as np
+
+from physswarm import light
+from physswarm.hexgrid import HexGrid
+from physswarm.snapshot import Scene, Snapshot
+from physswarm.view import LIGHT_LIT, LIGHT_NONE, LIGHT_SHADOWED, FaceView
+from physswarm.world import World
+
+_NOT_WAITING = np.iinfo(np.int64).max
+#: A module this close to the light source's centre is on its cell or one of the six around it.
+REACH_RADIUS = 1.0 + 1e-6
+
+
+class LatticeSubstrate:
+    """Cells, walls and modules of one lattice world; `step` runs one time step."""
+
+    name = "lattice"
+
+    def __init__(self, world: World, controller, rng: np.random.Generator):
+        self.world, self.controller = world, controller
+        self.grid = grid = HexGrid(world.width, world.height)
+        col, row = grid.col_row(np.arange(grid.size))
+        self.wall = np.zeros(grid.size, dtype=bool)
+        if world.wall:
+            x0, x1 = world.wall_x
+            first, last = world.opening_rows
+            self.wall = (col >= x0 - 1) & (col <= x1 - 1) & ~((row >= first - 1) & (row <= last - 1))
+        sx, sy = world.start
+        dist = np.hypot(col - (sx - 1), (row - (sy - 1)) * np.sqrt(3.0) / 2.0)
+        start = (dist <= world.R) & ~self.wall
+        dormant = ~start & ~self.wall & (rng.random(grid.size) < world.q)
+        self.cell = np.concatenate([np.flatnonzero(start), np.flatnonzero(dormant)])
+        n = self.cell.size
+        self.active = np.arange(n) < np.count_nonzero(start)
+        self.occupant = np.full(grid.size, -1, dtype=np.int64)
+        self.occupant[self.cell] = np.arange(n)
+        self.potential = np.zeros(n)
+        self.light_dir = np.zeros((n, 2))
+        self.light_code = np.full(n, LIGHT_NONE, dtype=np.int8)
+        self._rank_grid = np.full(grid.size, _NOT_WAITING, dtype=np.int64)
+        self.moved = 0
+        self.source = world.cell_centre(*world.light_source) if world.light else None
+        if self.source is not None:
+            wall_cells = np.flatnonzero(self.wall)
+            self._wall_shadow = light.shadowed_by_points(
+                self.source, grid.centres(np.arange(grid.size)), grid.centres(wall_cells), 0.5)
+        self.scene = Scene(size=world.extent, walls=world.wall_rects(),
+                           light=None if self.source is None else tuple(self.source),
+                           reach_radius=REACH_RADIUS)
+
+    @property
+    def n_modules(self) -> int:
+        return self.cell.size
+
+    # --- what a module sees -----------------------------------------------------------------
+
+    def view(self, rows: np.ndarray) -> FaceView:
+        """The exact lattice view of modules `rows`: the six neighbouring cells."""
+        around = self.grid.neighbours[self.cell[rows]]
+        there = self.occupant[around]
+        active_there = (there >= 0) & self.active[np.maximum(there, 0)]
+        wall = self.wall[around]
+        return FaceView(
+            rows=rows,
+            neighbour=np.where(active_there, there, -1),
+            blocked=wall | ((there >= 0) & ~active_there),
+            wall=wall,
+            linked=active_there & np.roll(active_there, -1, axis=1),
+            light_dir=self.light_dir[rows],
+            light=self.light_code[rows],
+            scan_rank=self.cell[rows],
+        )
+
+    def _sense_light(self) -> None:
+        rows = np.flatnonzero(self.active)
+        self.light_code[:] = LIGHT_NONE
+        self.light_dir[:] = 0.0
+        if self.source is None or rows.size == 0:
+            return
+        centres = self.grid.centres(self.cell)
+        self.light_dir[rows] = light.directions(self.source, centres[rows])
+        in_module_shadow = light.shadowed_by_points(self.source, centres[rows], centres, 0.5,
+                                                    exclude=rows)
+        self.light_code[rows] = np.where(
+            self._wall_shadow[self.cell[rows]], LIGHT_NONE,
+            np.where(in_module_shadow, LIGHT_SHADOWED, LIGHT_LIT))
+
+    # --- one time step ----------------------------------------------------------------------
+
+    def step(self, rng: np.random.Generator) -> None:
+        ctl = self.controller
+        dormant = np.flatnonzero(~self.active)
+        if dormant.size:
+            picks = ctl.draw_uniform(rng, self.n_modules)
+            self._act_in_random_order(dormant, rng,
+                                      lambda rows: ctl.dormant_steps(self.view(rows), picks[rows]))
+        self._sense_light()
+        active = np.flatnonzero(self.active)
+        self.potential = ctl.potentials(self.view(active), self.n_modules, rng)
+        if dormant.size:
+            dormant = np.flatnonzero(~self.active)
+            revived = dormant[ctl.revives(self.view(dormant))]
+            self.active[revived] = True  # potential 0 until the next exchange: it stays put
+        noise = ctl.draw_move_noise(rng, self.n_modules)
+        self.moved = self._act_in_random_order(
+            np.flatnonzero(self.active), rng,
+            lambda rows: ctl.moves(self.view(rows), self.potential, noise[rows]))
+        active = np.flatnonzero(self.active)
+        sleepers = active[ctl.goes_dormant(self.potential[active], rng)]
+        self.active[sleepers] = False
+        self.potential[sleepers] = 0.0
+
+    def _act_in_random_order(self, modules: np.ndarray, rng: np.random.Generator,
+                             decide: Callable[[np.ndarray], np.ndarray]) -> int:
+        """Let `modules` act one at a time in a fresh random order; returns how many moved.
+
+        `decide(rows)` returns the face each of `rows` moves through (-1: stays). Each round
+        takes the waiting modules that come before every waiting module within two cells.
+        """
+        rank = np.full(self.n_modules, _NOT_WAITING, dtype=np.int64)
+        rank[modules] = rng.permutation(modules.size)
+        waiting, moved = modules, 0
+        while waiting.size:
+            cells = self.cell[waiting]
+            self._rank_grid[cells] = rank[waiting]
+            first = rank[waiting] < self._rank_grid[self.grid.within_two[cells]].min(axis=1)
+            self._rank_grid[cells] = _NOT_WAITING
+            acting, waiting = waiting[first], waiting[~first]
+            faces = decide(acting)
+            go = faces >= 0
+            movers = acting[go]
+            target = self.grid.neighbours[self.cell[movers], faces[go]]
+            self.occupant[self.cell[movers]] = -1
+            self.occupant[target] = movers
+            self.cell[movers] = target
+            moved += movers.size
+        return moved
+
+    # --- what the outside world sees ---------------------------------------------------------
+
+    def contacts(self) -> np.ndarray:
+        """(E, 2) pairs of active modules on neighbouring cells."""
+        rows = np.flatnonzero(self.active)
+        nb = self.view(rows).neighbour
+        pairs = np.stack([np.repeat(rows, 6), nb.ravel()], axis=1)
+        return pairs[pairs[:, 1] > pairs[:, 0]]
+
+    def snapshot(self, step: int) -> Snapshot:
+        return Snapshot(step=step, positions=self.grid.centres(self.cell),
+                        angles=np.zeros(self.n_modules), active=self.active.copy(),
+                        potential=self.potential.copy(), light=self.light_code.copy(),
+                        contacts=self.contacts(), moved=self.moved)

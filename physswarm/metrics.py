@@ -1,0 +1,107 @@
+"""Per-step metrics and the run summary, computed from snapshots (any substrate).
+
+Shape index (the paper's "morphological evaluation index"): mean distance of the active modules
+from their centroid (plain mean, no wrap), divided by the same for as many modules packed as
+tightly as possible on the hex lattice (the N cells nearest a cell centre).
+"""
+
+from __future__ import annotations
+
+from functools import lru_cache
+
+import numpy as np
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
+
+from physswarm.snapshot import Scene, Snapshot
+
+#: Groups of at most this many modules count as "small" (stray fragments).
+SMALL_GROUP = 3
+
+COLUMNS = ("step", "active", "dormant", "groups", "small_groups", "potential_region",
+           "shape_index", "shape_raw", "light_reached", "moves")
+
+
+def mean_distance(points: np.ndarray) -> float:
+    """Mean distance of points from their centroid (0 for fewer than two)."""
+    if len(points) < 2:
+        return 0.0
+    return float(np.linalg.norm(points - points.mean(axis=0), axis=1).mean())
+
+
+@lru_cache(maxsize=None)
+def compact_mean_distance(n: int) -> float:
+    """Mean distance from the centroid of the n hex cells nearest a cell centre."""
+    radius = int(np.ceil(np.sqrt(n / 2.5))) + 3  # hex ball of this radius holds > n cells
+    j, i = np.mgrid[-radius : radius + 1, -radius : radius + 1]
+    centres = np.stack([i + 0.5 * (j % 2), j * np.sqrt(3.0) / 2.0], axis=-1).reshape(-1, 2)
+    dist = np.round(np.linalg.norm(centres, axis=1), 9)
+    angle = np.arctan2(centres[:, 1], centres[:, 0])
+    nearest = centres[np.lexsort((angle, dist))[:n]]  # ties broken by angle, reproducibly
+    return mean_distance(nearest)
+
+
+def shape(positions: np.ndarray) -> tuple[float, float]:
+    """(normalised shape index, raw mean distance) of a set of module centres."""
+    raw = mean_distance(positions)
+    norm = compact_mean_distance(len(positions)) if len(positions) >= 2 else 0.0
+    return (raw / norm if norm > 0 else 1.0), raw
+
+
+def group_sizes(snapshot: Snapshot) -> np.ndarray:
+    """Sizes of the connected groups of active modules (largest first)."""
+    rows = np.flatnonzero(snapshot.active)
+    if rows.size == 0:
+        return np.zeros(0, dtype=int)
+    local = np.full(len(snapshot.active), -1)
+    local[rows] = np.arange(rows.size)
+    edges = local[snapshot.contacts] if len(snapshot.contacts) else np.zeros((0, 2), int)
+    edges = edges[(edges >= 0).all(axis=1)]
+    graph = coo_matrix((np.ones(len(edges)), (edges[:, 0], edges[:, 1])), shape=(rows.size,) * 2)
+    _, labels = connected_components(graph, directed=False)
+    return np.sort(np.bincount(labels))[::-1]
+
+
+def light_reached(snapshot: Snapshot, scene: Scene) -> bool:
+    """True when an active module is on the light (within the scene's reach radius)."""
+    if scene.light is None or not snapshot.active.any():
+        return False
+    d = np.linalg.norm(snapshot.positions[snapshot.active] - np.asarray(scene.light), axis=1)
+    return bool(d.min() <= scene.reach_radius)
+
+
+def row(snapshot: Snapshot, scene: Scene) -> dict:
+    """One metrics.csv row for a snapshot."""
+    active = snapshot.active
+    sizes = group_sizes(snapshot)
+    index, raw = shape(snapshot.positions[active])
+    return {
+        "step": snapshot.step,
+        "active": int(active.sum()),
+        "dormant": int((~active).sum()),
+        "groups": int(sizes.size),
+        "small_groups": int((sizes <= SMALL_GROUP).sum()),
+        "potential_region": int((snapshot.potential[active] > 0).sum()),
+        "shape_index": index,
+        "shape_raw": raw,
+        "light_reached": light_reached(snapshot, scene),
+        "moves": int(snapshot.moved),
+    }
+
+
+def summary(rows: list[dict]) -> dict:
+    """Run-level figures from the metric rows (steps 1..T, T the goal step or the last)."""
+    steps_to_light = next((r["step"] for r in rows if r["light_reached"]), None)
+    upto = [r for r in rows if r["step"] >= 1 and (steps_to_light is None or r["step"] <= steps_to_light)]
+    last = rows[-1]
+    return {
+        "steps_run": last["step"],
+        "active_final": last["active"],
+        "dormant_final": last["dormant"],
+        "groups_final": last["groups"],
+        "small_groups_final": last["small_groups"],
+        "steps_to_light": steps_to_light,
+        "shape_index_mean": float(np.mean([r["shape_index"] for r in upto])) if upto else None,
+        "shape_raw_mean": float(np.mean([r["shape_raw"] for r in upto])) if upto else None,
+        "moves_per_step": float(np.mean([r["moves"] for r in upto])) if upto else None,
+    }

@@ -1,0 +1,54 @@
+"""What a substrate shows the outside world: the static scene and a per-step snapshot.
+
+Metrics, rendering and video read only these two, so they serve every substrate unchanged.
+World coordinates are in module diameters, x to the right, y up (lattice cell (x, y), 1-based,
+sits at ``((x-1) + 0.5*((y-1) % 2), (y-1)*sqrt(3)/2)``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class Scene:
+    """Geometry that does not change during a run.
+
+    size:         (width, height) of the drawn area in diameters.
+    walls:        (k, 4) axis-aligned wall rectangles, rows of (x0, y0, x1, y1).
+    light:        (x, y) of the light source, or None.
+    reach_radius: a run has reached the light when an active module centre is this close to it.
+    radius:       module radius (0.5 = cells/disks of one diameter).
+    """
+
+    size: tuple[float, float]
+    walls: np.ndarray
+    light: tuple[float, float] | None
+    reach_radius: float
+    radius: float = 0.5
+
+
+@dataclass(frozen=True)
+class Snapshot:
+    """The state of all modules at the end of a control step (index i = module i).
+
+    positions: (M, 2) centres.
+    angles:    (M,) body orientation in radians (0 on the lattice).
+    active:    (M,) True for active, False for dormant modules.
+    potential: (M,) potential of this step (0 for dormant and just-revived modules).
+    light:     (M,) exposure code (physswarm.view.LIGHT_*) as last sensed.
+    contacts:  (E, 2) pairs of active modules that are neighbours (lattice faces / physics bonds).
+    moved:     number of moves completed during this step.
+    """
+
+    step: int
+    positions: np.ndarray
+    angles: np.ndarray
+    active: np.ndarray
+    potential: np.ndarray
+    light: np.ndarray
+    contacts: np.ndarray
+    moved: int = 0
+    extra: dict = field(default_factory=dict)

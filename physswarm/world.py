@@ -1,0 +1,243 @@
+"""World files: load a TOML scenario, validate every key once, hand out a typed `World`.
+
+A world is flat TOML (one key = one parameter), so that any key can be overridden from the
+command line with ``--set KEY=VALUE``. Every key, its default and its allowed range is listed
+in `SCHEMA`; `physswarm worlds --keys` prints it.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+from typing import Any, Callable
+
+import numpy as np
+
+SQRT3_2 = np.sqrt(3.0) / 2.0
+
+
+class WorldError(ValueError):
+    """A world file or override that cannot be used; the message is one line naming the key."""
+
+
+@dataclass(frozen=True)
+class Key:
+    """One world key: its type, default, allowed range (as text) and the check that enforces it."""
+
+    kind: type | tuple
+    default: Any
+    allowed: str
+    check: Callable[[Any], bool]
+    help: str
+
+
+def _int_pair(lo: int, hi: int) -> Callable[[Any], bool]:
+    return lambda v: len(v) == 2 and all(isinstance(a, int) and lo <= a <= hi for a in v)
+
+
+_ANY = lambda v: True  # noqa: E731
+
+SCHEMA: dict[str, Key] = {
+    "description": Key(str, "", "any text", _ANY, "what this world reproduces"),
+    # lattice and start
+    "width": Key(int, 100, "even integer 10..1000", lambda v: 10 <= v <= 1000 and v % 2 == 0,
+                 "lattice columns (the physics arena is as wide)"),
+    "height": Key(int, 100, "even integer 10..1000", lambda v: 10 <= v <= 1000 and v % 2 == 0,
+                  "lattice rows (the physics arena is height*sqrt(3)/2 tall)"),
+    "R": Key((int, float), 5.0, "0 <= R <= 40", lambda v: 0 <= v <= 40,
+             "radius of the initial active disk (R = 2..8 gives 17..235 modules)"),
+    "start": Key(list, [80, 50], "[x, y] cell inside the lattice (1-based)", _ANY,
+                 "centre cell of the initial disk"),
+    "q": Key((int, float), 0.0, "0 <= q < 1", lambda v: 0 <= v < 1,
+             "probability that an empty cell holds a dormant module at the start"),
+    # controller
+    "p": Key((int, float), 8.0, "p >= 0", lambda v: v >= 0, "potential attraction"),
+    "l": Key((int, float), 10.0, "l > 0", lambda v: v > 0, "light attraction"),
+    "r": Key((int, float), 1.0, "r >= 0", lambda v: v >= 0, "random force"),
+    "w": Key((int, float), 0.2, "0 < w < 1", lambda v: 0 < v < 1, "weight of all tokens in P"),
+    "X": Key(int, 20, "even integer 2..64", lambda v: 2 <= v <= 64 and v % 2 == 0,
+             "largest token value"),
+    "rounds": Key(int, 20, "integer 1..200", lambda v: 1 <= v <= 200, "token-exchange rounds per step"),
+    "exchange": Key(str, "clean", "'clean' or 'program'", lambda v: v in ("clean", "program"),
+                    "token exchange: clean simultaneous rule, or the published program's"),
+    "guard": Key(str, "program", "'program' or 'every'", lambda v: v in ("program", "every"),
+                 "connectivity guard for 2-3 neighbours (program) or every neighbour count"),
+    "dormancy": Key(str, "fixed", "'fixed' or 'random'", lambda v: v in ("fixed", "random"),
+                    "dormant when P < 0 (fixed) or P < t, t uniform in dormancy_range (random)"),
+    "dormancy_range": Key(list, [-7, 1], "[lo, hi] integers, lo <= hi",
+                          lambda v: len(v) == 2 and all(isinstance(a, int) for a in v) and v[0] <= v[1],
+                          "integer range of the random dormancy threshold"),
+    "shadow_transmission": Key((int, float), 1.0, "0 <= value <= 1", lambda v: 0 <= v <= 1,
+                               "fraction of the light term felt in another module's shadow"),
+    # light
+    "light": Key(bool, True, "true or false", _ANY, "is there a light source"),
+    "light_source": Key(list, [21, 51], "[x, y] cell inside the lattice (1-based)", _ANY,
+                        "cell of the light source"),
+    # wall
+    "wall": Key(bool, False, "true or false", _ANY, "is there a wall across the whole height"),
+    "wall_x": Key(list, [39, 43], "[x0, x1] columns inside the lattice, x0 <= x1", _ANY,
+                  "first and last wall column (1-based)"),
+    "wall_gap": Key(int, 5, "integer 1..height-1", lambda v: v >= 1, "opening, in cells (rows)"),
+    "wall_gap_centre": Key(int, 50, "row inside the lattice (1-based)", _ANY,
+                           "middle row of the opening"),
+    # run
+    "steps": Key(int, 10000, "integer >= 1", lambda v: v >= 1, "control steps to run at most"),
+    "stop_at_light": Key(bool, True, "true or false", _ANY, "stop when the light is reached"),
+}
+
+
+@dataclass(frozen=True)
+class World:
+    """A validated world: `name`, and `params`, every key of `SCHEMA` resolved."""
+
+    name: str
+    params: dict
+
+    def __getattr__(self, key: str):
+        try:
+            return self.params[key]
+        except KeyError:
+            raise AttributeError(key) from None
+
+    @property
+    def opening_rows(self) -> tuple[int, int]:
+        """First and last row (1-based) of the wall's opening."""
+        first = self.params["wall_gap_centre"] - (self.params["wall_gap"] - 1) // 2
+        return first, first + self.params["wall_gap"] - 1
+
+    @property
+    def extent(self) -> tuple[float, float]:
+        """Width and height of the world in diameters (the lattice's extent)."""
+        return float(self.params["width"]), self.params["height"] * SQRT3_2
+
+    @staticmethod
+    def cell_centre(x: int, y: int) -> np.ndarray:
+        """Plane coordinates of lattice cell (x, y), 1-based."""
+        return np.array([(x - 1) + 0.5 * ((y - 1) % 2), (y - 1) * SQRT3_2])
+
+    def wall_rects(self) -> np.ndarray:
+        """(k, 4) the wall as rectangles (x0, y0, x1, y1): wall_x columns thick, the opening
+        wall_gap diameters wide, centred on the opening rows; empty when there is no wall."""
+        if not self.params["wall"]:
+            return np.zeros((0, 4))
+        x0, x1 = self.params["wall_x"]
+        middle = (x0 + x1) / 2 - 1 + 0.25  # mean centre of the wall cells (odd rows shifted)
+        half = (x1 - x0 + 1) / 2
+        first, last = self.opening_rows
+        gap_mid = ((first + last) / 2 - 1) * SQRT3_2
+        gap_half = self.params["wall_gap"] / 2
+        _, height = self.extent
+        return np.array([[middle - half, -0.5, middle + half, gap_mid - gap_half],
+                         [middle - half, gap_mid + gap_half, middle + half, height]])
+
+
+def bundled_worlds() -> dict[str, Path]:
+    """Name -> path of the worlds shipped with physswarm."""
+    folder = resources.files("physswarm.worlds")
+    return {Path(str(p)).stem: Path(str(p)) for p in folder.iterdir() if str(p).endswith(".toml")}
+
+
+def describe(path: Path) -> str:
+    """The world's one-line description."""
+    with open(path, "rb") as fh:
+        return str(tomllib.load(fh).get("description", "")).strip().splitlines()[0]
+
+
+def resolve_path(name_or_path: str) -> Path:
+    """A world given by file path or by bundled name (``light``)."""
+    path = Path(name_or_path)
+    if path.suffix == ".toml" or path.exists():
+        if not path.is_file():
+            raise WorldError(f"world file '{name_or_path}' does not exist")
+        return path
+    worlds = bundled_worlds()
+    if name_or_path not in worlds:
+        raise WorldError(f"unknown world '{name_or_path}': bundled worlds are {', '.join(sorted(worlds))}"
+                         " (or give a path to a .toml file)")
+    return worlds[name_or_path]
+
+
+def parse_override(text: str) -> tuple[str, Any]:
+    """``KEY=VALUE`` with VALUE in TOML syntax (bare words are taken as strings)."""
+    key, sep, value = text.partition("=")
+    key = key.strip()
+    if not sep or not key:
+        raise WorldError(f"--set '{text}' is not KEY=VALUE")
+    try:
+        parsed = tomllib.loads(f"v = {value.strip()}")["v"]
+    except tomllib.TOMLDecodeError:
+        parsed = value.strip()
+    return key, parsed
+
+
+def _type_ok(value: Any, kind) -> bool:
+    kinds = kind if isinstance(kind, tuple) else (kind,)
+    if isinstance(value, bool) and bool not in kinds:
+        return False  # TOML's true is not a number here
+    return isinstance(value, kinds)
+
+
+def _kind_name(kind) -> str:
+    kinds = kind if isinstance(kind, tuple) else (kind,)
+    names = {int: "integer", float: "number", str: "string", bool: "boolean", list: "list"}
+    return " or ".join(dict.fromkeys(names[k] for k in kinds))
+
+
+def _check_cell(params: dict, key: str) -> None:
+    w, h = params["width"], params["height"]
+    if not _int_pair(1, max(w, h))(params[key]) or not (
+        1 <= params[key][0] <= w and 1 <= params[key][1] <= h
+    ):
+        raise WorldError(f"world key '{key}' = {params[key]!r} is out of range: "
+                         f"must be [x, y] integers with 1 <= x <= {w}, 1 <= y <= {h}")
+
+
+def validate(raw: dict, name: str = "world") -> World:
+    """Check every key of `raw` against `SCHEMA`; fill in defaults. Raises `WorldError`."""
+    for key in raw:
+        if key not in SCHEMA:
+            raise WorldError(f"unknown world key '{key}' (see 'physswarm worlds --keys')")
+    params = {key: spec.default for key, spec in SCHEMA.items()}
+    for key, value in raw.items():
+        spec = SCHEMA[key]
+        if not _type_ok(value, spec.kind):
+            raise WorldError(f"world key '{key}' = {value!r} has the wrong type: "
+                             f"must be {_kind_name(spec.kind)} ({spec.allowed})")
+        if isinstance(value, float) and not math.isfinite(value):
+            raise WorldError(f"world key '{key}' = {value!r} is out of range: must be {spec.allowed}")
+        if not spec.check(value):
+            raise WorldError(f"world key '{key}' = {value!r} is out of range: must be {spec.allowed}")
+        params[key] = float(value) if spec.kind == (int, float) else value
+    for key in ("start", "light_source"):
+        _check_cell(params, key)
+    w, h = params["width"], params["height"]
+    x0, x1 = params["wall_x"] if len(params["wall_x"]) == 2 else (0, -1)
+    if not (_int_pair(1, w)(params["wall_x"]) and x0 <= x1):
+        raise WorldError(f"world key 'wall_x' = {params['wall_x']!r} is out of range: "
+                         f"must be [x0, x1] integers with 1 <= x0 <= x1 <= {w}")
+    if params["wall_gap"] >= h:
+        raise WorldError(f"world key 'wall_gap' = {params['wall_gap']} is out of range: "
+                         f"the opening must be narrower than the wall (1..{h - 1} rows)")
+    world = World(name, params)
+    first, last = world.opening_rows
+    if first < 1 or last > h:
+        raise WorldError(f"world key 'wall_gap_centre' = {params['wall_gap_centre']} is out of range: "
+                         f"the opening rows {first}..{last} must lie in 1..{h}")
+    return world
+
+
+def load(name_or_path: str, overrides: list[str] | tuple = ()) -> World:
+    """Load a world by bundled name or path, apply ``KEY=VALUE`` overrides, validate."""
+    path = resolve_path(name_or_path)
+    try:
+        with open(path, "rb") as fh:
+            raw = tomllib.load(fh)
+    except tomllib.TOMLDecodeError as exc:
+        raise WorldError(f"world file '{path}' is not valid TOML: {exc}") from None
+    for text in overrides:
+        key, value = parse_override(text)
+        raw[key] = value
+    return validate(raw, name=path.stem)

@@ -1,0 +1,1 @@
+"""The bundled world files (TOML), found by name: ``physswarm run light``."""
