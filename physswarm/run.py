@@ -1,0 +1,142 @@
+"""The runner: world -> substrate -> controller loop, with metrics, progress and clean outputs.
+
+`run` steps a substrate, records one metrics row per control step, hands every snapshot to the
+observers (video, snapshots), and writes ``summary.json`` and ``metrics.csv``. Outputs are
+written whole or not at all (temporary file, then rename); an interrupted run (Ctrl-C) still
+writes what it did, with ``"interrupted": true`` in the summary.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import os
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Protocol
+
+import numpy as np
+
+from physswarm import metrics
+from physswarm.controllers.turing import TuringController, TuringParams
+from physswarm.snapshot import Scene, Snapshot
+from physswarm.world import World
+
+SUBSTRATES = ("lattice", "physics")
+
+
+class Observer(Protocol):
+    """Something that watches a run: gets every snapshot (step 0 first), then `close()`."""
+
+    def on_step(self, snapshot: Snapshot, scene: Scene) -> None: ...
+
+    def close(self) -> None: ...
+
+
+def make_substrate(name: str, world: World, rng: np.random.Generator):
+    """Build the named substrate for `world`, driving the Turing controller."""
+    controller = TuringController(TuringParams.from_world(world.params))
+    if name == "lattice":
+        from physswarm.lattice import LatticeSubstrate
+
+        return LatticeSubstrate(world, controller, rng)
+    if name == "physics":
+        from physswarm.physics import PhysicsSubstrate
+
+        return PhysicsSubstrate(world, controller, rng)
+    raise ValueError(f"unknown substrate '{name}': choose one of {', '.join(SUBSTRATES)}")
+
+
+@dataclass
+class RunResult:
+    summary: dict
+    rows: list[dict] = field(repr=False)
+    wall_time: float = 0.0
+
+
+def run(world: World, substrate: str = "lattice", seed: int = 0, steps: int | None = None,
+        stop_at_light: bool | None = None, out: Path | None = None,
+        observers: list[Observer] = (), progress: bool | None = None) -> RunResult:
+    """Run `world` on `substrate` from `seed`; write outputs to `out` if given."""
+    steps = world.steps if steps is None else steps
+    stop_at_light = world.stop_at_light if stop_at_light is None else stop_at_light
+    rng = np.random.default_rng(seed)
+    sub = make_substrate(substrate, world, rng)
+    if progress is None:
+        progress = sys.stderr.isatty()
+    bar = _progress_bar(steps, world.name, substrate, progress)
+    started = time.perf_counter()
+    snap = sub.snapshot(0)
+    rows = [metrics.row(snap, sub.scene)]
+    modules_initial = rows[0]["active"]
+    interrupted = False
+    try:
+        for obs in observers:
+            obs.on_step(snap, sub.scene)
+        for step in range(1, steps + 1):
+            sub.step(rng)
+            snap = sub.snapshot(step)
+            rows.append(metrics.row(snap, sub.scene))
+            for obs in observers:
+                obs.on_step(snap, sub.scene)
+            if bar is not None:
+                bar.update(1)
+                if step % 50 == 0:
+                    bar.set_postfix(active=rows[-1]["active"], groups=rows[-1]["groups"])
+            if stop_at_light and rows[-1]["light_reached"]:
+                break
+    except KeyboardInterrupt:
+        interrupted = True
+    finally:
+        if bar is not None:
+            bar.close()
+        for obs in observers:
+            obs.close()
+    summary = {
+        "world": world.name,
+        "substrate": substrate,
+        "seed": seed,
+        "params": world.params,
+        "modules_initial": modules_initial,
+        **metrics.summary(rows),
+        "interrupted": interrupted,
+    }
+    result = RunResult(summary, rows, time.perf_counter() - started)
+    if out is not None:
+        write_outputs(Path(out), summary, rows)
+    return result
+
+
+def _progress_bar(total: int, world: str, substrate: str, enabled: bool):
+    if not enabled:
+        return None
+    from tqdm import tqdm
+
+    return tqdm(total=total, desc=f"{world} ({substrate})", unit="step", file=sys.stderr,
+                dynamic_ncols=True)
+
+
+def _write_atomic(path: Path, text: str) -> None:
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(text)
+    os.replace(tmp, path)
+
+
+def metrics_csv(rows: list[dict]) -> str:
+    buf = io.StringIO()
+    writer = csv.writer(buf, lineterminator="\n")
+    writer.writerow(metrics.COLUMNS)
+    for r in rows:
+        writer.writerow([int(v) if isinstance(v, bool) else repr(v) if isinstance(v, float) else v
+                         for v in (r[c] for c in metrics.COLUMNS)])
+    return buf.getvalue()
+
+
+def write_outputs(out: Path, summary: dict, rows: list[dict]) -> None:
+    """Write DIR/summary.json and DIR/metrics.csv (each whole, or not at all)."""
+    out.mkdir(parents=True, exist_ok=True)
+    _write_atomic(out / "metrics.csv", metrics_csv(rows))
+    _write_atomic(out / "summary.json", json.dumps(summary, indent=2) + "\n")
