@@ -13,6 +13,7 @@ neighbour on each face broadcasts.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 
@@ -21,6 +22,11 @@ from physswarm.view import FACE_DIRECTIONS, FACES, LIGHT_LIT, LIGHT_SHADOWED, Fa
 #: Weight of a neighbour on face k for a move through face d, by (k - d) mod 6: neighbours
 #: beside the target pull (+0.866), those behind hold back (-0.866, -1). (k = d is empty.)
 DIRECTION_WEIGHT = np.array([0.0, 0.866, -0.866, -1.0, -0.866, 0.866])
+#: WEIGHT_TABLE[d, k]: weight of face k for a move through face d.
+WEIGHT_TABLE = DIRECTION_WEIGHT[(np.arange(FACES)[None, :] - np.arange(FACES)[:, None]) % FACES]
+#: Column orders that put face k-1 (PREVIOUS) or face k+1 (NEXT) in column k.
+PREVIOUS = (np.arange(FACES) - 1) % FACES
+NEXT = (np.arange(FACES) + 1) % FACES
 
 
 @dataclass(frozen=True)
@@ -60,35 +66,37 @@ def exchange_tokens(view: FaceView, n_modules: int, params: TuringParams, rng: n
     stay zero. Every round each module picks one face uniformly at random and, if an active
     module is there, adds what that neighbour held at the start of the round, one value older.
     """
-    rows, X = view.rows, params.X
-    counts = np.zeros((n_modules, X))
-    counts[rows, 0] = 1.0
-    program = params.exchange == "program"
-    received = np.zeros((n_modules, X)) if program else counts
-    picks = rng.integers(0, FACES, size=(params.rounds, rows.size))
-    for round_picks in picks:
-        source = view.neighbour[np.arange(rows.size), round_picks]
-        readers = source >= 0
-        if program:
-            readers &= _first_reader_only(source, view.scan_rank)
-        reading, source = rows[readers], source[readers]
-        aged = counts[source, :-1]  # values above X drop out
-        if program:
-            # The program accumulates into a buffer never cleared and then replaces the counts
-            # by it: the module's own first token is gone after round one.
-            received[reading, 1:] += aged
+    rows, n, X = view.rows, view.rows.size, params.X
+    # Counts of the view's modules in view-row order, plus a last all-zero row that stands for
+    # "nobody on that face", so that every module reads something each round.
+    local = np.full(n_modules, n)
+    local[rows] = np.arange(n)
+    face_rows = np.where(view.occupied, local[np.maximum(view.neighbour, 0)], n)
+    picks = rng.integers(0, FACES, size=(n, params.rounds))
+    sources = np.take_along_axis(face_rows, picks, axis=1)  # (n, rounds)
+    counts = np.zeros((n + 1, X))
+    counts[:n, 0] = 1.0
+    if params.exchange == "program":
+        # The program accumulates into a buffer that is never cleared and then replaces the
+        # counts by it, so the module's own first token is gone after round one; and a
+        # neighbour read by several modules in a round gives only to the first in its sweep.
+        received = np.zeros_like(counts)
+        for source in sources.T:
+            source = np.where(_first_reader_only(source, n, view.scan_rank), source, n)
+            received[:n, 1:] += counts[source, :-1]
             counts = received.copy()
-        else:
-            updated = counts.copy()
-            updated[reading, 1:] += aged
-            counts = updated
-    return counts
+    else:
+        for source in sources.T:
+            counts[:n, 1:] += counts[source, :-1]  # the right side is read before the add
+    result = np.zeros((n_modules, X))
+    result[rows] = counts[:n]
+    return result
 
 
-def _first_reader_only(source: np.ndarray, scan_rank: np.ndarray) -> np.ndarray:
+def _first_reader_only(source: np.ndarray, nobody: int, scan_rank: np.ndarray) -> np.ndarray:
     """Mask keeping, for each neighbour read this round, only the reader first in scan order."""
     keep = np.zeros(source.size, dtype=bool)
-    valid = np.flatnonzero(source >= 0)
+    valid = np.flatnonzero(source != nobody)
     if valid.size:
         order = valid[np.lexsort((scan_rank[valid], source[valid]))]
         first = np.r_[True, source[order][1:] != source[order][:-1]]
@@ -124,7 +132,7 @@ def dormant_steps(view: FaceView, pick: np.ndarray) -> np.ndarray:
 
     `pick` is one uniform draw in [0, 1) per module (see `draw_uniform`).
     """
-    return _choose_face(view.empty, pick)
+    return _choose_face(face_bits(view.empty), pick)
 
 
 def draw_uniform(rng: np.random.Generator, n: int) -> np.ndarray:
@@ -137,37 +145,73 @@ def draw_move_noise(rng: np.random.Generator, n: int) -> np.ndarray:
     return np.stack([rng.random(n), rng.integers(-1, 2, size=n).astype(float)], axis=1)
 
 
-def _choose_face(allowed: np.ndarray, pick: np.ndarray) -> np.ndarray:
-    """The face chosen uniformly among `allowed` ones with draw `pick`; -1 where none is."""
-    count = allowed.sum(axis=1)
-    nth = np.minimum((pick * count).astype(np.int64), np.maximum(count - 1, 0))
-    face = (np.cumsum(allowed, axis=1) > nth[:, None]).argmax(axis=1)
-    return np.where(count > 0, face, -1)
+def face_bits(faces: np.ndarray) -> np.ndarray:
+    """(n, 6) booleans as (n,) integers 0..63, bit k set for face k."""
+    return np.packbits(faces, axis=1, bitorder="little")[:, 0].astype(np.intp)
+
+
+def _tabulate_face_choice() -> tuple[np.ndarray, np.ndarray]:
+    """For each 6-bit face set: its size, and its faces in order (-1 padded)."""
+    sets = (np.arange(64)[:, None] >> np.arange(FACES)) & 1 == 1
+    nth = np.full((64, FACES), -1, dtype=np.int64)
+    for bits, faces in enumerate(sets):
+        listed = np.flatnonzero(faces)
+        nth[bits, : listed.size] = listed
+    return sets.sum(axis=1), nth
+
+
+_SET_SIZE, _NTH_FACE = _tabulate_face_choice()
+
+
+def _choose_face(allowed_bits: np.ndarray, pick: np.ndarray) -> np.ndarray:
+    """The face chosen uniformly from each set (face_bits) with draw `pick`; -1 for an empty set."""
+    size = _SET_SIZE[allowed_bits]
+    nth = np.minimum((pick * size).astype(np.intp), np.maximum(size - 1, 0))
+    return _NTH_FACE[allowed_bits, nth]
 
 
 # --- step 5: the decision to move ----------------------------------------------------------
 
 
-def allowed_targets(view: FaceView, guard: str = "program") -> np.ndarray:
+def guard_rule(occ: np.ndarray, empty: np.ndarray, linked: np.ndarray, guard: str = "program"
+               ) -> np.ndarray:
     """(n, 6) faces a module may move into: candidates left by the connectivity guard.
 
     A candidate is an empty face next to an occupied one. The guard (at 2 or 3 occupied faces,
     or at every count with guard="every") lets a module move only if its neighbours form one
     contiguous run, or two runs with a single empty face between them on one side, which is
     then the only allowed target. Neighbours on adjacent faces count as one run only if they
-    touch each other (`view.linked`), which on the lattice they always do.
+    touch each other (`linked`: faces k and k+1), which on the lattice they always do.
     """
-    occ, empty = view.occupied, view.empty
-    left, right = np.roll(occ, 1, axis=1), np.roll(occ, -1, axis=1)  # faces k-1 and k+1
+    left, right = occ[:, PREVIOUS], occ[:, NEXT]
     candidates = empty & (left | right)
     n_occ = occ.sum(axis=1)
-    joined_to_previous = np.roll(view.linked, 1, axis=1)  # faces k-1 and k touch
+    joined_to_previous = linked[:, PREVIOUS]  # faces k-1 and k touch
     runs = (occ & ~joined_to_previous).sum(axis=1)
     runs = np.where((runs == 0) & (n_occ > 0), 1, runs)  # a closed ring is one run
     gap_fillers = empty & left & right
     guarded = (n_occ >= 2) & (n_occ <= 3) if guard == "program" else np.ones_like(n_occ, bool)
     allowed = np.where(guarded[:, None] & (runs == 2)[:, None], gap_fillers, candidates)
     return allowed & ~(guarded & (runs >= 3))[:, None]
+
+
+@lru_cache(maxsize=None)
+def _guard_table(guard: str) -> np.ndarray:
+    """`guard_rule` for every (occupied, empty, linked) face pattern, as allowed-face bits.
+
+    A module's rule reads only these 18 bits, so it is evaluated once for all 2**18 patterns
+    and looked up: the same answers as the rule, at a fraction of the cost per move round.
+    """
+    code = np.arange(1 << 18)
+    bits = (code[:, None] >> np.arange(18)) & 1 == 1
+    occ, empty, linked = bits[:, 0:6], bits[:, 6:12], bits[:, 12:18]
+    return face_bits(guard_rule(occ, empty & ~occ, linked & occ & occ[:, NEXT], guard))
+
+
+def allowed_targets(view: FaceView, guard: str = "program") -> np.ndarray:
+    """The faces each module of the view may move into, as face_bits (see `guard_rule`)."""
+    code = face_bits(view.occupied) | face_bits(view.empty) << 6 | face_bits(view.linked) << 12
+    return _guard_table(guard)[code]
 
 
 def light_term(view: FaceView, target: np.ndarray, params: TuringParams) -> np.ndarray:
@@ -182,9 +226,9 @@ def light_term(view: FaceView, target: np.ndarray, params: TuringParams) -> np.n
     toward = ((target - best) % FACES)
     toward = (toward <= 1) | (toward == FACES - 1)
     term = np.where(toward, v_max * params.l, -v_max / params.l)
-    exposure = np.select([view.light == LIGHT_LIT, view.light == LIGHT_SHADOWED],
-                         [1.0, params.shadow_transmission], 0.0)
-    return term * exposure
+    exposure = np.zeros(3)  # fraction of the term felt, by LIGHT_* code
+    exposure[LIGHT_SHADOWED], exposure[LIGHT_LIT] = params.shadow_transmission, 1.0
+    return term * exposure[view.light]
 
 
 def move_force(view: FaceView, own_potential: np.ndarray, neighbour_potential: np.ndarray,
@@ -194,8 +238,7 @@ def move_force(view: FaceView, own_potential: np.ndarray, neighbour_potential: n
     Potential term: sum over occupied faces k of c(k - d) * (1 + p * (P_k - P_i) / P_i).
     Only meaningful where own_potential > 0 (others never move).
     """
-    k = np.arange(FACES)[None, :]
-    weight = DIRECTION_WEIGHT[(k - target[:, None]) % FACES]
+    weight = WEIGHT_TABLE[target]
     safe_own = np.where(own_potential > 0, own_potential, 1.0)[:, None]
     pull = weight * (1.0 + params.p * (neighbour_potential - safe_own) / safe_own)
     attraction = np.where(view.occupied, pull, 0.0).sum(axis=1)

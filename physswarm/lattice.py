@@ -12,6 +12,7 @@ from __future__ import annotations
 
 from typing import Callable
 
+import numba
 import numpy as np
 
 from physswarm import light
@@ -20,9 +21,31 @@ from physswarm.snapshot import Scene, Snapshot
 from physswarm.view import LIGHT_LIT, LIGHT_NONE, LIGHT_SHADOWED, FaceView
 from physswarm.world import World
 
-_NOT_WAITING = np.iinfo(np.int64).max
+_NEXT_FACE = (np.arange(6) + 1) % 6
 #: A module this close to the light source's centre is on its cell or one of the six around it.
 REACH_RADIUS = 1.0 + 1e-6
+
+
+@numba.njit(cache=True)
+def settle(cells, rank, stays, within_two, blocking):
+    """Which waiting modules can act now: those with no earlier waiting module within two
+    cells that moves or is itself unsettled. A scan in turn order, marking cells that block.
+
+    `blocking` is an all-False scratch grid and is left all-False.
+    """
+    n = cells.size
+    settled = np.zeros(n, dtype=np.bool_)
+    for i in np.argsort(rank):
+        blocked = False
+        for other in within_two[cells[i]]:
+            if blocking[other]:
+                blocked = True
+                break
+        settled[i] = not blocked
+        blocking[cells[i]] = blocked or not stays[i]
+    for i in range(n):
+        blocking[cells[i]] = False
+    return settled
 
 
 class LatticeSubstrate:
@@ -51,7 +74,7 @@ class LatticeSubstrate:
         self.potential = np.zeros(n)
         self.light_dir = np.zeros((n, 2))
         self.light_code = np.full(n, LIGHT_NONE, dtype=np.int8)
-        self._rank_grid = np.full(grid.size, _NOT_WAITING, dtype=np.int64)
+        self._blocking = np.zeros(grid.size, dtype=np.bool_)  # scratch for `settle`
         self.moved = 0
         self.source = world.cell_centre(*world.light_source) if world.light else None
         if self.source is not None:
@@ -79,7 +102,7 @@ class LatticeSubstrate:
             neighbour=np.where(active_there, there, -1),
             blocked=wall | ((there >= 0) & ~active_there),
             wall=wall,
-            linked=active_there & np.roll(active_there, -1, axis=1),
+            linked=active_there & active_there[:, _NEXT_FACE],
             light_dir=self.light_dir[rows],
             light=self.light_code[rows],
             scan_rank=self.cell[rows],
@@ -106,7 +129,7 @@ class LatticeSubstrate:
         dormant = np.flatnonzero(~self.active)
         if dormant.size:
             picks = ctl.draw_uniform(rng, self.n_modules)
-            self._act_in_random_order(dormant, rng,
+            self._act_in_random_order(dormant, rng.permutation(dormant.size),
                                       lambda rows: ctl.dormant_steps(self.view(rows), picks[rows]))
         self._sense_light()
         active = np.flatnonzero(self.active)
@@ -116,38 +139,39 @@ class LatticeSubstrate:
             revived = dormant[ctl.revives(self.view(dormant))]
             self.active[revived] = True  # potential 0 until the next exchange: it stays put
         noise = ctl.draw_move_noise(rng, self.n_modules)
+        active = np.flatnonzero(self.active)
         self.moved = self._act_in_random_order(
-            np.flatnonzero(self.active), rng,
+            active, rng.permutation(active.size),
             lambda rows: ctl.moves(self.view(rows), self.potential, noise[rows]))
         active = np.flatnonzero(self.active)
         sleepers = active[ctl.goes_dormant(self.potential[active], rng)]
         self.active[sleepers] = False
         self.potential[sleepers] = 0.0
 
-    def _act_in_random_order(self, modules: np.ndarray, rng: np.random.Generator,
+    def _act_in_random_order(self, modules: np.ndarray, order: np.ndarray,
                              decide: Callable[[np.ndarray], np.ndarray]) -> int:
-        """Let `modules` act one at a time in a fresh random order; returns how many moved.
+        """Let `modules` act one at a time, `modules[i]` at turn `order[i]`; returns how many moved.
 
-        `decide(rows)` returns the face each of `rows` moves through (-1: stays). Each round
-        takes the waiting modules that come before every waiting module within two cells.
+        `order` is a permutation of 0..n-1. `decide(rows)` returns
+        the face each of `rows` moves through (-1: stays), judged on the configuration as it is.
+        Each round decides all waiting modules at once and settles every module whose earlier
+        waiting modules within two cells all stay and are settled: its decision is then the one
+        it would take at its own turn. Settled movers are more than two cells apart and move
+        together; the others decide again, on the new configuration, in the next round.
         """
-        rank = np.full(self.n_modules, _NOT_WAITING, dtype=np.int64)
-        rank[modules] = rng.permutation(modules.size)
-        waiting, moved = modules, 0
+        waiting, turn, moved = modules, order, 0
         while waiting.size:
-            cells = self.cell[waiting]
-            self._rank_grid[cells] = rank[waiting]
-            first = rank[waiting] < self._rank_grid[self.grid.within_two[cells]].min(axis=1)
-            self._rank_grid[cells] = _NOT_WAITING
-            acting, waiting = waiting[first], waiting[~first]
-            faces = decide(acting)
-            go = faces >= 0
-            movers = acting[go]
+            faces = decide(waiting)
+            stays = faces < 0
+            settled = settle(self.cell[waiting], turn, stays, self.grid.within_two, self._blocking)
+            go = settled & ~stays
+            movers = waiting[go]
             target = self.grid.neighbours[self.cell[movers], faces[go]]
             self.occupant[self.cell[movers]] = -1
             self.occupant[target] = movers
             self.cell[movers] = target
             moved += movers.size
+            waiting, turn = waiting[~settled], turn[~settled]
         return moved
 
     # --- what the outside world sees ---------------------------------------------------------

@@ -25,7 +25,8 @@ def shadowed_by_points(source: np.ndarray, targets: np.ndarray, obstacles: np.nd
     """(n,) True where the segment source -> target passes strictly within `radius` of an obstacle.
 
     `exclude[i]` is the obstacle row that is target i itself (-1 for none), skipped for it.
-    Obstacles touching the source's end do not count beyond the segment's end point.
+    Only obstacles alongside the segment count (or one sitting on the source): none lies beyond
+    the target, whose own body is not in the way.
     """
     source = np.asarray(source, float)
     n = len(targets)
@@ -33,20 +34,21 @@ def shadowed_by_points(source: np.ndarray, targets: np.ndarray, obstacles: np.nd
     if n == 0 or len(obstacles) == 0:
         return result
     seg = targets - source  # (n, 2)
-    seg_len2 = np.maximum((seg**2).sum(axis=1), 1e-300)
+    seg_len2 = (seg**2).sum(axis=1)
     rel = obstacles - source  # (m, 2)
+    r2 = (radius - 1e-9) ** 2
+    at_source = (rel**2).sum(axis=1) < r2  # an obstacle on the source shades everything
     step = max(1, _CHUNK_PAIRS // len(obstacles))
     for lo in range(0, n, step):
-        hi = min(n, lo + step)
-        t = np.clip((seg[lo:hi] @ rel.T) / seg_len2[lo:hi, None], 0.0, 1.0)  # (c, m)
-        dx = t * seg[lo:hi, 0:1] - rel[None, :, 0]
-        dy = t * seg[lo:hi, 1:2] - rel[None, :, 1]
-        near = dx * dx + dy * dy < (radius - 1e-9) ** 2
+        s, l2 = seg[lo:lo + step], seg_len2[lo:lo + step, None]
+        along = s @ rel.T  # (c, m): projection of the obstacle on the segment, times |seg|
+        across = np.outer(s[:, 0], rel[:, 1]) - np.outer(s[:, 1], rel[:, 0])
+        near = ((across * across < r2 * l2) & (along > 0) & (along < l2)) | at_source
         if exclude is not None:
-            own = exclude[lo:hi]
+            own = exclude[lo:lo + step]
             rows = np.flatnonzero(own >= 0)
             near[rows, own[rows]] = False
-        result[lo:hi] = near.any(axis=1)
+        result[lo:lo + step] = near.any(axis=1)
     return result
 
 

@@ -100,6 +100,7 @@ def summary(rows: list[dict]) -> dict:
         "dormant_final": last["dormant"],
         "groups_final": last["groups"],
         "small_groups_final": last["small_groups"],
+        "large_groups_final": last["groups"] - last["small_groups"],
         "steps_to_light": steps_to_light,
         "shape_index_mean": float(np.mean([r["shape_index"] for r in upto])) if upto else None,
         "shape_raw_mean": float(np.mean([r["shape_raw"] for r in upto])) if upto else None,

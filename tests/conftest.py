@@ -1,0 +1,71 @@
+"""Shared helpers: hand-built lattice views and a scripted random source."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from physswarm.hexgrid import HexGrid
+from physswarm.view import LIGHT_NONE, FaceView
+
+
+def lattice_view(cells, width=20, height=20, walls=(), dormant=(), rows=None,
+                 light_dir=None, light=None) -> FaceView:
+    """Exact lattice view of active modules on `cells` ((col, row), 0-based); module i = cells[i].
+
+    `walls` and `dormant` are further (col, row) cells that block faces without being neighbours.
+    """
+    grid = HexGrid(width, height)
+    flat = np.array([grid.cell(c, r) for c, r in cells], dtype=np.int64)
+    occupant = np.full(grid.size, -1)
+    occupant[flat] = np.arange(flat.size)
+    blocked_cells = np.zeros(grid.size, dtype=bool)
+    wall_cells = np.zeros(grid.size, dtype=bool)
+    for c, r in walls:
+        wall_cells[grid.cell(c, r)] = True
+    for c, r in list(walls) + list(dormant):
+        blocked_cells[grid.cell(c, r)] = True
+    rows = np.arange(flat.size) if rows is None else np.asarray(rows)
+    around = grid.neighbours[flat[rows]]
+    neighbour = occupant[around]
+    n = rows.size
+    occ = neighbour >= 0
+    return FaceView(
+        rows=rows, neighbour=neighbour, blocked=blocked_cells[around], wall=wall_cells[around],
+        linked=occ & np.roll(occ, -1, axis=1),
+        light_dir=np.zeros((n, 2)) if light_dir is None else np.asarray(light_dir, float),
+        light=np.full(n, LIGHT_NONE, np.int8) if light is None else np.asarray(light, np.int8),
+        scan_rank=flat[rows],
+    )
+
+
+def face_view(neighbour, blocked=None, linked=None, light_dir=None, light=None) -> FaceView:
+    """A view written out face by face: `neighbour` is (n, 6), -1 for no module."""
+    neighbour = np.asarray(neighbour)
+    n = len(neighbour)
+    occ = neighbour >= 0
+    return FaceView(
+        rows=np.arange(n), neighbour=neighbour,
+        blocked=np.zeros((n, 6), bool) if blocked is None else np.asarray(blocked, bool),
+        wall=np.zeros((n, 6), bool),
+        linked=(occ & np.roll(occ, -1, axis=1)) if linked is None else np.asarray(linked, bool),
+        light_dir=np.zeros((n, 2)) if light_dir is None else np.asarray(light_dir, float),
+        light=np.full(n, LIGHT_NONE, np.int8) if light is None else np.asarray(light, np.int8),
+        scan_rank=np.arange(n),
+    )
+
+
+class ScriptedRng:
+    """Stands in for a Generator in the token exchange: hands out prescribed face picks."""
+
+    def __init__(self, picks):
+        self.picks = np.asarray(picks)
+
+    def integers(self, low, high, size):
+        assert (low, high) == (0, 6) and tuple(size) == self.picks.shape
+        return self.picks
+
+
+@pytest.fixture
+def rng():
+    return np.random.default_rng(12345)

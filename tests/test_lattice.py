@@ -1,0 +1,101 @@
+"""The hex-lattice substrate: start, walls, light, and the asynchronous movement rule."""
+
+import numpy as np
+import pytest
+
+from physswarm import world as worlds
+from physswarm.hexgrid import HexGrid
+from physswarm.lattice import LatticeSubstrate
+from physswarm.run import make_substrate
+from physswarm.view import LIGHT_LIT, LIGHT_NONE, LIGHT_SHADOWED
+
+
+def substrate(seed=0, **params):
+    return make_substrate("lattice", worlds.validate(params), np.random.default_rng(seed))
+
+
+@pytest.mark.parametrize("R, n", [(2, 17), (3, 33), (4, 61), (5, 89), (6, 129), (7, 179), (8, 235)])
+def test_initial_module_counts(R, n):
+    assert substrate(R=R).active.sum() == n
+
+
+def test_neighbour_table_is_symmetric_and_wraps():
+    grid = HexGrid(12, 10)
+    nb = grid.neighbours
+    cells = np.arange(grid.size)
+    for k in range(6):
+        np.testing.assert_array_equal(nb[nb[cells, k], (k + 3) % 6], cells)
+    assert nb[grid.cell(0, 4), 3] == grid.cell(11, 4)  # west of column 0 is the last column
+    assert len(set(grid.within_two[grid.cell(5, 5)])) == 18
+
+
+def test_wall_has_its_opening():
+    sub = substrate(wall=True, wall_gap=3, wall_gap_centre=50)
+    col, row = sub.grid.col_row(np.flatnonzero(sub.wall))
+    assert set(col + 1) == {39, 40, 41, 42, 43}
+    assert not set(row + 1) & {49, 50, 51} and {48, 52} <= set(row + 1)
+    assert sub.wall.sum() == 5 * 97
+
+
+def test_dormant_modules_fill_empty_cells_at_rate_q():
+    rates = [(~substrate(seed=s, q=0.2).active).sum() / (10000 - 89) for s in range(3)]
+    assert np.mean(rates) == pytest.approx(0.2, abs=0.01)
+
+
+def test_module_shadows_and_wall_shadows():
+    sub = substrate(R=0, start=[60, 51], wall=True, wall_x=[39, 43], wall_gap=5)
+    sub._sense_light()
+    assert sub.light_code[0] == LIGHT_LIT  # straight through the opening
+    behind = substrate(R=0, start=[60, 30], wall=True, wall_x=[39, 43], wall_gap=5)
+    behind._sense_light()
+    assert behind.light_code[0] == LIGHT_NONE
+    line = substrate(R=1, start=[60, 51])  # a small hexagon: the far side is in its shadow
+    line._sense_light()
+    centres = line.grid.centres(line.cell)
+    west, east = centres[:, 0].argmin(), centres[:, 0].argmax()
+    assert line.light_code[west] == LIGHT_LIT and line.light_code[east] == LIGHT_SHADOWED
+    np.testing.assert_allclose(line.light_dir[west], [-1.0, 0.0], atol=1e-12)
+
+
+class SequentialLattice(LatticeSubstrate):
+    """The rule as written: one module at a time, each deciding on the current configuration."""
+
+    def _act_in_random_order(self, modules, order, decide):
+        moved = 0
+        for i in np.argsort(order):
+            row = modules[i : i + 1]
+            face = decide(row)[0]
+            if face >= 0:
+                target = self.grid.neighbours[self.cell[row[0]], face]
+                assert self.occupant[target] == -1 and not self.wall[target]
+                self.occupant[self.cell[row[0]]] = -1
+                self.occupant[target] = row[0]
+                self.cell[row[0]] = target
+                moved += 1
+        return moved
+
+
+@pytest.mark.parametrize("params", [dict(), dict(q=0.2, light=False, R=4), dict(wall=True, r=3)])
+def test_rounds_give_exactly_the_one_at_a_time_result(params):
+    world = worlds.validate(params)
+    fast = make_substrate("lattice", world, np.random.default_rng(7))
+    slow = SequentialLattice(world, fast.controller, np.random.default_rng(7))
+    rng_fast, rng_slow = np.random.default_rng(8), np.random.default_rng(8)
+    for _ in range(40):
+        fast.step(rng_fast)
+        slow.step(rng_slow)
+        assert fast.moved == slow.moved
+        np.testing.assert_array_equal(fast.cell, slow.cell)
+        np.testing.assert_array_equal(fast.active, slow.active)
+
+
+def test_modules_keep_to_cells_and_out_of_walls():
+    sub = substrate(seed=3, wall=True, wall_x=[70, 74], start=[85, 50], q=0.05)
+    rng = np.random.default_rng(3)
+    n = sub.n_modules
+    for _ in range(150):
+        sub.step(rng)
+        assert np.unique(sub.cell).size == n
+        assert not sub.wall[sub.cell].any()
+        np.testing.assert_array_equal(sub.occupant[sub.cell], np.arange(n))
+        assert (sub.occupant >= 0).sum() == n

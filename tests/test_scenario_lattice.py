@@ -1,0 +1,69 @@
+"""Controller regression on the lattice: the paper's scenarios, several fixed seeds each.
+
+Each check compares against a figure that a broken force rule or potential misses by far: on
+these seeds the standard case reaches the light in ~600-1100 steps with shape index ~1.05,
+p = 0 in ~260 steps with ~1.6, p = 16 in ~3600-4000 steps.
+"""
+
+import numpy as np
+import pytest
+
+from physswarm import world as worlds
+from physswarm.run import run
+
+SEEDS = range(5)
+
+
+def runs(name, *overrides, steps=None, seeds=SEEDS):
+    world = worlds.load(name, list(overrides))
+    return [run(world, substrate="lattice", seed=s, steps=steps, progress=False) for s in seeds]
+
+
+@pytest.fixture(scope="module")
+def light_runs():
+    return {p: [r.summary for r in runs("light", f"p={p}")] for p in (0, 8, 16)}
+
+
+def test_standard_case_reaches_the_light_as_one_round_group(light_runs):
+    standard = light_runs[8]
+    steps = [s["steps_to_light"] for s in standard]
+    assert all(s is not None for s in steps)
+    assert 500 <= np.median(steps) <= 2500  # paper: one run, 1738
+    assert all(s["shape_index_mean"] < 1.2 for s in standard)
+    assert all(s["active_final"] == s["modules_initial"] for s in standard)
+
+
+def test_without_potential_attraction_faster_and_ragged(light_runs):
+    p0, p8 = light_runs[0], light_runs[8]
+    assert np.median([s["steps_to_light"] for s in p0]) < 0.6 * np.median([s["steps_to_light"] for s in p8])
+    assert min(s["shape_index_mean"] for s in p0) > max(s["shape_index_mean"] for s in p8) + 0.2
+
+
+def test_stronger_potential_attraction_is_slower(light_runs):
+    p8, p16 = ([s["steps_to_light"] for s in light_runs[p]] for p in (8, 16))
+    assert all(s is not None for s in p16)
+    assert np.median(p16) > 1.5 * np.median(p8)
+
+
+def test_fig6_potential_keeps_the_group_round_without_light():
+    at_200 = {p: [r.rows[-1] for r in runs("aggregate", f"p={p}")] for p in (0, 8)}
+    assert all(r["step"] == 200 and r["groups"] == 1 for r in at_200[8])
+    shape8 = [r["shape_index"] for r in at_200[8]]
+    shape0 = [r["shape_index"] for r in at_200[0]]
+    assert max(shape8) < 1.1 and min(shape0) > max(shape8) + 0.15
+
+
+def test_growth_absorbs_dormant_modules():
+    for result in runs("growth", steps=300):
+        active = [r["active"] for r in result.rows]
+        assert active[-1] > 1.6 * active[0]
+        assert result.rows[-1]["groups"] == 1
+        total = np.array([r["active"] + r["dormant"] for r in result.rows])
+        assert (total == total[0]).all()  # nobody appears or vanishes
+
+
+def test_replication_splits_into_several_groups():
+    results = runs("replication")
+    split = [r.summary["large_groups_final"] >= 2 for r in results]
+    assert sum(split) >= 4
+    assert all(r.summary["active_final"] > 2 * r.summary["modules_initial"] for r in results)

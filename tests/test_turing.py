@@ -1,0 +1,223 @@
+"""The controller's pieces, each against values worked out by hand."""
+
+from math import comb
+
+import numpy as np
+import pytest
+
+from conftest import ScriptedRng, face_view, lattice_view
+from physswarm.controllers import turing
+from physswarm.controllers.turing import TuringParams
+from physswarm.view import LIGHT_LIT, LIGHT_NONE, LIGHT_SHADOWED
+
+# --- token exchange ------------------------------------------------------------------------
+
+
+def exchange(view, picks, **params):
+    prm = TuringParams(**params)
+    return turing.exchange_tokens(view, len(view.rows), prm, ScriptedRng(picks))
+
+
+def test_two_modules_three_rounds_by_hand():
+    view = lattice_view([(5, 4), (6, 4)])  # B is on A's face 0, A on B's face 3
+    counts = exchange(view, [[0, 0, 0], [3, 3, 3]], X=4, rounds=3)
+    # round 1: [1,1]; round 2: [1,1] + [0,1,1] = [1,2,1]; round 3: [1,2,1] + [0,1,2,1]
+    np.testing.assert_array_equal(counts, [[1, 3, 3, 1], [1, 3, 3, 1]])
+    # P = tokens 1..2 - w * tokens 1..4 = 4 - 0.2 * 8
+    np.testing.assert_allclose(turing.potential(counts, 0.2), [2.4, 2.4])
+
+
+def test_two_modules_twenty_rounds_give_binomial_counts():
+    view = lattice_view([(5, 4), (6, 4)])
+    counts = exchange(view, np.array([[0] * 20, [3] * 20]), X=20, rounds=20)
+    expected = [comb(20, j) for j in range(20)]  # value v counts C(20, v-1); value 21 drops out
+    np.testing.assert_array_equal(counts[0], expected)
+    # sum_{j<10} C(20, j) = (2^20 - C(20, 10)) / 2 = 431910; all kept tokens 2^20 - 1
+    assert turing.potential(counts, 0.2)[0] == pytest.approx(431910 - 0.2 * 1048575)
+
+
+def test_line_of_three_by_hand():
+    view = lattice_view([(5, 4), (6, 4), (7, 4)])  # A - B - C along face 0
+    # A reads B twice; B reads C, then an empty face; C reads B twice.
+    counts = exchange(view, [[0, 0], [0, 1], [3, 3]], X=4, rounds=2)
+    np.testing.assert_array_equal(counts, [[1, 2, 1, 0], [1, 1, 0, 0], [1, 2, 1, 0]])
+    np.testing.assert_allclose(turing.potential(counts, 0.25), [3 - 1, 2 - 0.5, 3 - 1])
+
+
+def test_full_hexagon_of_seven_by_hand():
+    centre = (10, 10)  # even row
+    ring = [(11, 10), (10, 11), (9, 11), (9, 10), (9, 9), (10, 9)]  # centre's faces 0..5
+    view = lattice_view([centre] + ring)
+    assert list(view.neighbour[0]) == [1, 2, 3, 4, 5, 6]
+    k = np.arange(6)
+    # Round 1 all read the centre (ring k sees it on face k+3) / the centre reads ring 0.
+    # Round 2 even ring modules read ring k+1 (face k+2), odd ones an empty outer face (k);
+    # the centre reads ring 1. Round 3 all read the centre again; the centre reads ring 2.
+    ring_picks = np.stack([(k + 3) % 6, np.where(k % 2 == 0, (k + 2) % 6, k), (k + 3) % 6], axis=1)
+    counts = exchange(view, np.vstack([[0, 1, 2], ring_picks]), X=4, rounds=3)
+    # after 1: everyone [1,1]; after 2: centre, even ring [1,2,1], odd ring [1,1];
+    # after 3: centre [1,2,1]+[0,1,2,1], even ring the same, odd ring [1,1]+[0,1,2,1].
+    np.testing.assert_array_equal(counts[0], [1, 3, 3, 1])
+    np.testing.assert_array_equal(counts[1::2], [[1, 3, 3, 1]] * 3)
+    np.testing.assert_array_equal(counts[2::2], [[1, 2, 2, 1]] * 3)
+
+
+def test_tokens_older_than_X_drop_out():
+    view = lattice_view([(5, 4), (6, 4)])
+    counts = exchange(view, [[0, 0, 0], [3, 3, 3]], X=2, rounds=3)
+    # [1,1] -> [1,2] (value 3 dropped) -> [1,3]
+    np.testing.assert_array_equal(counts, [[1, 3], [1, 3]])
+
+
+def test_program_variant_loses_own_token_and_isolated_module_has_zero_potential():
+    view = lattice_view([(5, 4), (6, 4), (15, 15)])
+    counts = exchange(view, [[0, 0], [3, 3], [0, 0]], X=4, rounds=2, exchange="program")
+    # round 1: only what was read, [0,1]; round 2: buffer [0,1] + read [0,0,1]
+    np.testing.assert_array_equal(counts, [[0, 1, 1, 0], [0, 1, 1, 0], [0, 0, 0, 0]])
+    assert turing.potential(counts, 0.2)[2] == 0.0
+
+
+def test_program_variant_gives_a_neighbour_only_to_its_first_reader():
+    view = lattice_view([(5, 4), (6, 4), (7, 4)])  # A and C both read B; A comes first
+    counts = exchange(view, [[0], [3], [3]], X=4, rounds=1, exchange="program")
+    np.testing.assert_array_equal(counts, [[0, 1, 0, 0], [0, 1, 0, 0], [0, 0, 0, 0]])
+
+
+def test_dormant_and_outside_modules_hold_no_tokens():
+    view = lattice_view([(5, 4), (6, 4)], rows=[0])
+    counts = turing.exchange_tokens(view, 3, TuringParams(), np.random.default_rng(0))
+    assert counts[1:].sum() == 0 and counts[0, 0] == 1
+
+
+# --- guard and candidates -------------------------------------------------------------------
+
+
+def allowed(neighbour_faces, blocked_faces=(), unlinked=(), guard="program"):
+    nb = np.full((1, 6), -1)
+    nb[0, list(neighbour_faces)] = 1
+    blocked = np.zeros((1, 6), bool)
+    blocked[0, list(blocked_faces)] = True
+    occ = nb >= 0
+    linked = occ & np.roll(occ, -1, axis=1)
+    for k in unlinked:
+        linked[0, k] = False
+    view = face_view(nb, blocked=blocked, linked=linked)
+    bits = turing.allowed_targets(view, guard)[0]
+    rule = turing.guard_rule(view.occupied, view.empty, view.linked, guard)[0]
+    assert bits == turing.face_bits(rule[None])[0]
+    return set(np.flatnonzero(rule))
+
+
+@pytest.mark.parametrize("faces, expected", [
+    ((0,), {1, 5}),  # one neighbour: slide round it either way
+    ((0, 1), {2, 5}),  # one contiguous run
+    ((0, 2), {1}),  # two runs, one empty face between: only that face
+    ((0, 3), set()),  # two runs, no single-face gap
+    ((0, 2, 4), set()),  # three runs
+    ((0, 1, 3), {2}),
+    ((0, 1, 2, 4), {3, 5}),  # four neighbours: no guard in the program
+])
+def test_guard_at_two_and_three_neighbours(faces, expected):
+    assert allowed(faces) == expected
+
+
+def test_walls_and_dormant_modules_are_not_targets():
+    assert allowed((0,), blocked_faces=(1,)) == {5}
+
+
+def test_link_aware_contiguity():
+    assert allowed((0, 1), unlinked=(0,)) == set()  # two disks that do not touch: two runs
+    # four neighbours in three runs: unguarded in the program, held by guard="every"
+    assert allowed((0, 1, 3, 4), unlinked=(0,)) == {2, 5}
+    assert allowed((0, 1, 3, 4), unlinked=(0,), guard="every") == set()
+
+
+def test_guard_table_matches_rule_on_random_views(rng):
+    occ = rng.random((2000, 6)) < 0.5
+    empty = ~occ & (rng.random((2000, 6)) < 0.8)
+    linked = occ & np.roll(occ, -1, axis=1) & (rng.random((2000, 6)) < 0.8)
+    nb = np.where(occ, 1, -1)
+    view = face_view(nb, blocked=~occ & ~empty, linked=linked)
+    for guard in ("program", "every"):
+        rule = turing.guard_rule(occ, empty, linked, guard)
+        np.testing.assert_array_equal(turing.allowed_targets(view, guard), turing.face_bits(rule))
+
+
+def test_candidate_choice_is_uniform(rng):
+    bits = np.full(30000, turing.face_bits(np.array([[0, 1, 0, 0, 1, 1]], bool))[0])
+    faces = turing._choose_face(bits, rng.random(bits.size))
+    counts = np.bincount(faces, minlength=6)
+    assert counts[[0, 2, 3]].sum() == 0
+    np.testing.assert_allclose(counts[[1, 4, 5]] / bits.size, 1 / 3, atol=0.015)
+
+
+# --- forces and the decision ----------------------------------------------------------------
+
+
+def test_potential_attraction_by_hand():
+    nb = np.array([[1, -1, -1, -1, 2, -1]])
+    P = np.array([10.0, 20.0, 5.0])
+    view = face_view(nb)
+    force = turing.move_force(view, P[[0]], view.messages(P), np.array([1]), np.zeros(1),
+                              TuringParams(p=8, r=0))
+    # face 0 beside target 1: 0.866 * (1 + 8 * 10/10); face 4 opposite: -1 * (1 + 8 * -5/10)
+    assert force[0] == pytest.approx(0.866 * 9 + 3.0)
+
+
+@pytest.mark.parametrize("target, expected", [(3, 10.0), (2, 10.0), (4, 10.0), (0, -0.1), (1, -0.1)])
+def test_light_term_towards_the_brightest_face(target, expected):
+    view = face_view([[-1] * 6], light_dir=[[-1.0, 0.0]], light=[LIGHT_LIT])
+    assert turing.light_term(view, np.array([target]), TuringParams(l=10))[0] == pytest.approx(expected)
+
+
+def test_light_term_in_shadows():
+    view = face_view([[-1] * 6] * 2, light_dir=[[-1.0, 0.0]] * 2, light=[LIGHT_SHADOWED, LIGHT_NONE])
+    term = turing.light_term(view, np.array([3, 3]), TuringParams(l=10, shadow_transmission=0.25))
+    np.testing.assert_allclose(term, [2.5, 0.0])
+
+
+def test_random_force_decides_a_balanced_move():
+    # one neighbour on face 0 with the same potential: target 1 or 5 gets 0.866 * 1
+    view = face_view([[1, -1, -1, -1, -1, -1]] * 3)
+    P = np.array([5.0, 5.0, 5.0])
+    noise = np.array([[0.1, -1.0], [0.1, 0.0], [0.1, 1.0]])
+    faces = turing.choose_moves(view, P, noise, TuringParams(r=1))
+    np.testing.assert_array_equal(faces, [-1, 1, 1])  # 0.866 - 1 < 0 stays
+
+
+def test_modules_without_positive_potential_never_move():
+    view = face_view([[1, -1, -1, -1, -1, -1]] * 2)
+    P = np.array([0.0, -1.0, 5.0])
+    faces = turing.choose_moves(view, P, np.array([[0.5, 1.0]] * 2), TuringParams(p=0, r=10))
+    np.testing.assert_array_equal(faces, [-1, -1])
+
+
+# --- revival, dormancy, dormant walk ----------------------------------------------------------
+
+
+def test_revival_needs_an_active_neighbour():
+    view = face_view([[-1] * 6, [-1, -1, 3, -1, -1, -1]])
+    np.testing.assert_array_equal(turing.revives(view), [False, True])
+
+
+def test_fixed_dormancy_threshold(rng):
+    P = np.array([-0.5, 0.0, 3.0])
+    np.testing.assert_array_equal(turing.goes_dormant(P, TuringParams(), rng), [True, False, False])
+
+
+def test_random_dormancy_threshold_frequencies(rng):
+    prm = TuringParams(dormancy="random", dormancy_range=(-7, 1))
+    n = 18000
+    # t uniform on -7..1: P = 0.5 is below t only for t = 1 (1/9); P = -3.5 for t >= -3 (5/9)
+    for P, prob in [(0.5, 1 / 9), (-3.5, 5 / 9), (2.0, 0.0), (-8.0, 1.0)]:
+        rate = turing.goes_dormant(np.full(n, P), prm, rng).mean()
+        assert rate == pytest.approx(prob, abs=0.015)
+
+
+def test_dormant_walk_is_uniform_over_empty_faces(rng):
+    n = 30000
+    view = face_view([[2, -1, -1, -1, -1, -1]] * n, blocked=[[False, True, False, False, False, False]] * n)
+    faces = turing.dormant_steps(view, rng.random(n))
+    counts = np.bincount(faces, minlength=6) / n
+    assert counts[0] == 0 and counts[1] == 0
+    np.testing.assert_allclose(counts[2:], 0.25, atol=0.015)
