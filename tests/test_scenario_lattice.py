@@ -67,3 +67,9 @@ def test_replication_splits_into_several_groups():
     split = [r.summary["large_groups_final"] >= 2 for r in results]
     assert sum(split) >= 4
     assert all(r.summary["active_final"] > 2 * r.summary["modules_initial"] for r in results)
+
+
+def test_narrow_wall_gap_is_passed():
+    results = runs("wall_gap3")
+    assert all(r.summary["steps_to_light"] is not None for r in results)  # paper: 2522 steps
+    assert all(r.summary["active_final"] == 89 for r in results)

@@ -1,0 +1,60 @@
+"""Locality: after k exchange rounds a module's potential depends only on modules within k faces."""
+
+import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from conftest import ScriptedRng, lattice_view
+from physswarm.controllers import turing
+from physswarm.controllers.turing import TuringParams
+from physswarm.hexgrid import HexGrid
+
+SIZE = 30
+GRID = HexGrid(SIZE, SIZE)
+CENTRE = GRID.cell(15, 14)
+
+
+def distances_from(cell: int, upto: int) -> np.ndarray:
+    """Hex distance of every cell from `cell`, capped at upto + 1."""
+    dist = np.full(GRID.size, upto + 1)
+    dist[cell] = 0
+    frontier = np.array([cell])
+    for d in range(1, upto + 1):
+        frontier = np.unique(GRID.neighbours[frontier])
+        frontier = frontier[dist[frontier] > d]
+        dist[frontier] = d
+    return dist
+
+
+def centre_potential(occupied: np.ndarray, picks_by_cell: np.ndarray, rounds: int) -> float:
+    cells = np.flatnonzero(occupied)
+    cells = np.r_[CENTRE, cells[cells != CENTRE]]  # the watched module is row 0
+    view = lattice_view([tuple(GRID.col_row(c)) for c in cells], width=SIZE, height=SIZE)
+    counts = turing.exchange_tokens(view, len(cells), TuringParams(X=8, rounds=rounds),
+                                    ScriptedRng(picks_by_cell[cells]))
+    return turing.potential(counts, 0.3)[0]
+
+
+@settings(max_examples=150, deadline=None)
+@given(k=st.integers(1, 4), seed=st.integers(0, 2**32 - 1), density=st.floats(0.3, 0.9))
+def test_potential_ignores_modules_beyond_k_faces(k, seed, density):
+    rng = np.random.default_rng(seed)
+    dist = distances_from(CENTRE, k)
+    occupied = (rng.random(GRID.size) < density) & (dist <= k + 3)
+    occupied[CENTRE] = True
+    picks = rng.integers(0, 6, size=(GRID.size, k))
+    before = centre_potential(occupied, picks, k)
+    changed = occupied.copy()
+    far = dist > k
+    changed[far] = rng.random(far.sum()) < 0.5  # rearrange everything beyond k faces
+    assert centre_potential(changed, picks, k) == before
+
+
+def test_a_module_within_k_faces_does_change_it():
+    dist = distances_from(CENTRE, 2)
+    occupied = dist <= 2
+    picks = np.zeros((GRID.size, 2), dtype=int)  # everyone reads its east face
+    before = centre_potential(occupied, picks, 2)
+    east_of_east = GRID.neighbours[GRID.neighbours[CENTRE, 0], 0]
+    occupied[east_of_east] = False  # two faces away: its tokens arrive in round 2
+    assert centre_potential(occupied, picks, 2) != before
