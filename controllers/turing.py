@@ -27,6 +27,8 @@ WEIGHT_TABLE = DIRECTION_WEIGHT[(np.arange(FACES)[None, :] - np.arange(FACES)[:,
 #: Column orders that put face k-1 (PREVIOUS) or face k+1 (NEXT) in column k.
 PREVIOUS = (np.arange(FACES) - 1) % FACES
 NEXT = (np.arange(FACES) + 1) % FACES
+#: By (d - f) mod 6: is face d the brightest face f or one beside it?
+_ON_OR_BESIDE = np.array([True, True, False, False, False, True])
 
 
 @dataclass(frozen=True)
@@ -222,10 +224,8 @@ def light_term(view: FaceView, target: np.ndarray, params: TuringParams) -> np.n
     """
     dots = view.light_dir @ FACE_DIRECTIONS.T  # (n, 6)
     best = dots.argmax(axis=1)
-    v_max = np.maximum(dots.max(axis=1), 0.0)
-    toward = ((target - best) % FACES)
-    toward = (toward <= 1) | (toward == FACES - 1)
-    term = np.where(toward, v_max * params.l, -v_max / params.l)
+    v_max = np.maximum(np.take_along_axis(dots, best[:, None], axis=1)[:, 0], 0.0)
+    term = np.where(_ON_OR_BESIDE[(target - best) % FACES], v_max * params.l, -v_max / params.l)
     exposure = np.zeros(3)  # fraction of the term felt, by LIGHT_* code
     exposure[LIGHT_SHADOWED], exposure[LIGHT_LIT] = params.shadow_transmission, 1.0
     return term * exposure[view.light]
