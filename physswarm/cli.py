@@ -2,6 +2,12 @@
 
     physswarm run WORLD [--substrate lattice|physics] [--seed N] [--steps N]
                         [--set KEY=VALUE ...] [--out DIR] [--no-stop-at-light]
+                        [--video [PATH]] [--video-every K] [--fps F] [--size WxH]
+                        [--codec auto|h264|mp4v] [--snapshots S1,S2,...] [--bonds]
+                        [--view X0,Y0,X1,Y1]
+    physswarm plot RUN_DIR [RUN_DIR ...] [--out PNG] [--size WxH] [--label TEXT ...]
+    physswarm panel PNG_OR_RUN_DIR [...] [--step N] [--cols C] [--label TEXT ...] [--title T]
+                        [--out PNG]
     physswarm worlds [--keys]
 
 Bad input exits with status 2 and one line naming the offending key or value, before anything
@@ -56,6 +62,18 @@ def build_parser() -> argparse.ArgumentParser:
     p_run.add_argument("--no-stop-at-light", action="store_true",
                        help="run on after the light is reached")
     p_run.add_argument("--quiet", action="store_true", help="no progress bar, no summary")
+    _add_recording_options(p_run)
+    _add_media_commands(sub)
+
+    p_sweep = sub.add_parser("sweep", help="run a world over a grid of key values and seeds")
+    p_sweep.add_argument("world")
+    p_sweep.add_argument("--grid", action="append", required=True, metavar="KEY=V1,V2,...",
+                         help="values of one world key to try (repeat for a product grid)")
+    p_sweep.add_argument("--seeds", default="0-4", help="seed range 0-4 or list 1,5,9 (default 0-4)")
+    p_sweep.add_argument("--substrate", choices=SUBSTRATES, default=DEFAULT_SUBSTRATE)
+    p_sweep.add_argument("--steps", type=_positive_int)
+    p_sweep.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE")
+    p_sweep.add_argument("--out", type=Path, required=True, help="CSV file, one row per run")
 
     p_worlds = sub.add_parser("worlds", help="list the bundled worlds")
     p_worlds.add_argument("--keys", action="store_true", help="list every world key instead")
@@ -68,10 +86,14 @@ def cmd_run(args) -> int:
     if out.exists() and not out.is_dir():
         raise UsageError(f"--out '{out}' exists and is not a folder")
     stop = False if args.no_stop_at_light else None
+    recording = _recording(args, world, out)
     result = run(world, substrate=args.substrate, seed=args.seed, steps=args.steps,
-                 stop_at_light=stop, out=out, progress=None if not args.quiet else False)
+                 stop_at_light=stop, out=out, progress=None if not args.quiet else False,
+                 observers=[recording] if recording else [])
     if not args.quiet:
         print(format_summary(result.summary, result.wall_time, out))
+        if recording:
+            print(_recording_report(recording))
     return 130 if result.summary["interrupted"] else 0
 
 
@@ -89,6 +111,17 @@ def format_summary(s: dict, wall_time: float, out: Path) -> str:
     return "\n".join(line for line in lines if line)
 
 
+def cmd_sweep(args) -> int:
+    from physswarm import batch
+
+    grid = batch.parse_grid(args.grid)
+    seeds = batch.parse_seeds(args.seeds)
+    batch.sweep(args.world, grid, seeds, args.out, substrate=args.substrate, steps=args.steps,
+                overrides=args.overrides)
+    print(f"wrote {args.out}")
+    return 0
+
+
 def cmd_worlds(args) -> int:
     if args.keys:
         for key, spec in worlds.SCHEMA.items():
@@ -99,10 +132,205 @@ def cmd_worlds(args) -> int:
     return 0
 
 
+# --- video, snapshots, plots, panels ---------------------------------------------------------
+# Option values are parsed here rather than by argparse types, so that a bad one is reported
+# in one line (UsageError) like every other bad input.
+
+
+def _add_recording_options(p_run: argparse.ArgumentParser) -> None:
+    from physswarm.recording import DEFAULT_EVERY, DEFAULT_FPS
+    from physswarm.render import DEFAULT_SIZE
+
+    p_run.add_argument("--video", nargs="?", const="", metavar="PATH",
+                       help="write an MP4 video; a bare file name goes into videos/, a path with a "
+                            "folder is taken as is (default videos/<output folder name>.mp4)")
+    p_run.add_argument("--video-every", metavar="K",
+                       help=f"a video frame every K steps (default {DEFAULT_EVERY})")
+    p_run.add_argument("--fps", metavar="F", help=f"video frames per second (default {DEFAULT_FPS:g})")
+    p_run.add_argument("--size", metavar="WxH",
+                       help=f"frame size in pixels, even (default {DEFAULT_SIZE[0]}x{DEFAULT_SIZE[1]})")
+    p_run.add_argument("--codec", metavar="auto|h264|mp4v",
+                       help="h264 (needs imageio-ffmpeg), mp4v (OpenCV), or auto (default)")
+    p_run.add_argument("--snapshots", metavar="S1,S2,...",
+                       help="write PNG frames of these steps into the output folder")
+    p_run.add_argument("--bonds", action="store_true", help="draw the bonds between modules")
+    p_run.add_argument("--view", metavar="X0,Y0,X1,Y1",
+                       help="show only this part of the world, in module diameters from the "
+                            "centre of cell (1, 1), y up (default: all of it)")
+
+
+def _add_media_commands(sub) -> None:
+    from physswarm.plots import DEFAULT_PLOT_SIZE
+
+    p_plot = sub.add_parser("plot", help="plot shape index, module counts and groups of runs to PNG")
+    p_plot.add_argument("runs", nargs="+", type=Path, metavar="RUN_DIR")
+    p_plot.add_argument("--out", type=Path, help="PNG file (default RUN_DIR/metrics.png for one "
+                                                 "run, plots/metrics.png for several)")
+    p_plot.add_argument("--size", metavar="WxH",
+                        help=f"in pixels (default {DEFAULT_PLOT_SIZE[0]}x{DEFAULT_PLOT_SIZE[1]})")
+    p_plot.add_argument("--label", action="append", help="legend label of each run, in order "
+                                                         "(default: the world keys that differ)")
+
+    p_panel = sub.add_parser("panel", help="compose snapshot PNGs of several runs into one grid")
+    p_panel.add_argument("inputs", nargs="+", type=Path, metavar="PNG_OR_RUN_DIR")
+    p_panel.add_argument("--step", metavar="N", help="snapshot step to take from run folders")
+    p_panel.add_argument("--cols", metavar="C", help="columns (default: up to 4)")
+    p_panel.add_argument("--label", action="append", help="label of each image, in order "
+                                                          "(default: the world keys that differ)")
+    p_panel.add_argument("--title", default="", help="title over the grid")
+    p_panel.add_argument("--out", type=Path, default=Path("plots/panel.png"),
+                         help="PNG file (default plots/panel.png)")
+
+
+def _option_int(text: str, option: str, minimum: int) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise UsageError(f"{option} '{text}' is not a whole number") from None
+    if value < minimum:
+        raise UsageError(f"{option} '{text}' must be >= {minimum}")
+    return value
+
+
+def _option_size(text: str, option: str, even: bool) -> tuple[int, int]:
+    width, sep, height = text.lower().partition("x")
+    if not (sep and width.isdigit() and height.isdigit()):
+        raise UsageError(f"{option} '{text}' is not WIDTHxHEIGHT, e.g. 960x704")
+    size = int(width), int(height)
+    if not all(32 <= v <= 8192 for v in size) or (even and any(v % 2 for v in size)):
+        raise UsageError(f"{option} '{text}' must be {'even ' if even else ''}numbers 32..8192")
+    return size
+
+
+def _option_png(path: Path, option: str) -> Path:
+    if path.suffix.lower() != ".png":
+        raise UsageError(f"{option} '{path}' must be a .png file")
+    return path
+
+
+def _option_view(text: str) -> tuple[float, float, float, float]:
+    try:
+        view = tuple(float(v) for v in text.split(","))
+    except ValueError:
+        view = ()
+    if len(view) != 4 or not (view[0] < view[2] and view[1] < view[3]):
+        raise UsageError(f"--view '{text}' is not X0,Y0,X1,Y1 with X0 < X1 and Y0 < Y1")
+    return view
+
+
+def _video_path(text: str, out: Path) -> Path:
+    """--video's file: bare names go into videos/, ".mp4" is added when there is no suffix."""
+    if text == "":
+        return Path("videos") / f"{out.name}.mp4"
+    path = Path(text)
+    if path.suffix == "":
+        path = path.with_suffix(".mp4")
+    if path.suffix.lower() != ".mp4":
+        raise UsageError(f"--video '{text}' must be an .mp4 file")
+    return path if "/" in text or path.is_absolute() else Path("videos") / path
+
+
+def _recording(args, world, out: Path):
+    """The Recording asked for by --video / --snapshots (None if neither); every option is
+    checked, and the codec found, before the video file is opened."""
+    from physswarm.recording import DEFAULT_EVERY, DEFAULT_FPS, Recording
+    from physswarm.render import DEFAULT_SIZE, Renderer
+    from physswarm.video import CodecError, VideoWriter, resolve_codec
+
+    steps = []
+    for item in (args.snapshots.split(",") if args.snapshots is not None else []):
+        steps.append(_option_int(item.strip(), "--snapshots step", 0))
+    if args.video is None:
+        for option, value in (("--video-every", args.video_every), ("--fps", args.fps),
+                              ("--codec", args.codec)):
+            if value is not None:
+                raise UsageError(f"{option} '{value}' needs --video")
+        if not steps:
+            if args.size is not None or args.bonds or args.view is not None:
+                raise UsageError("--size, --bonds and --view need --video or --snapshots")
+            return None
+    size = DEFAULT_SIZE if args.size is None else _option_size(args.size, "--size", even=True)
+    every = (DEFAULT_EVERY if args.video_every is None
+             else _option_int(args.video_every, "--video-every", 1))
+    fps = DEFAULT_FPS
+    if args.fps is not None:
+        try:
+            fps = float(args.fps)
+        except ValueError:
+            raise UsageError(f"--fps '{args.fps}' is not a number") from None
+        if not 1 <= fps <= 240:
+            raise UsageError(f"--fps '{args.fps}' must be 1..240")
+    view = None if args.view is None else _option_view(args.view)
+    limit = args.steps or world.steps
+    if any(s > limit for s in steps):
+        raise UsageError(f"--snapshots step {max(steps)} is beyond the run's {limit} steps")
+    video = None
+    if args.video is not None:
+        path = _video_path(args.video, out)
+        try:
+            codec = resolve_codec(args.codec or "auto")
+        except CodecError as exc:
+            raise UsageError(f"--codec '{args.codec or 'auto'}': {exc}") from None
+        try:
+            video = VideoWriter(path, size, fps, codec)
+        except OSError as exc:
+            raise UsageError(f"--video '{path}': {exc}") from None
+    overrides = f" ({', '.join(args.overrides)})" if args.overrides else ""
+    caption = f"{world.name}{overrides} · {args.substrate} · seed {args.seed}"
+    return Recording(Renderer(size, bonds=args.bonds, caption=caption, view=view), video, every,
+                     steps, out)
+
+
+def _recording_report(recording) -> str:
+    lines = []
+    if recording.video is not None:
+        v = recording.video
+        lines.append(f"  wrote {v.path} ({v.frames} frames, {v.codec}, {v.fps:g} fps)")
+    if recording.written:
+        lines.append(f"  wrote {len(recording.written)} snapshot(s): "
+                     + ", ".join(str(p) for p in recording.written))
+    return "\n".join(lines)
+
+
+def cmd_plot(args) -> int:
+    from physswarm.plots import DEFAULT_PLOT_SIZE, plot_runs
+
+    for run_dir in args.runs:
+        if not (run_dir / "metrics.csv").is_file():
+            raise UsageError(f"no metrics.csv in '{run_dir}'")
+    if args.label is not None and len(args.label) != len(args.runs):
+        raise UsageError(f"{len(args.label)} --label for {len(args.runs)} run(s)")
+    size = DEFAULT_PLOT_SIZE if args.size is None else _option_size(args.size, "--size", even=False)
+    default = args.runs[0] / "metrics.png" if len(args.runs) == 1 else Path("plots/metrics.png")
+    out = _option_png(args.out or default, "--out")
+    try:
+        plot_runs(args.runs, out, size, args.label)
+    except (ValueError, KeyError) as exc:
+        raise UsageError(f"cannot plot: {exc}") from None
+    print(f"wrote {out}")
+    return 0
+
+
+def cmd_panel(args) -> int:
+    from physswarm.panel import PanelError, compose, resolve_images
+
+    step = None if args.step is None else _option_int(args.step, "--step", 0)
+    cols = None if args.cols is None else _option_int(args.cols, "--cols", 1)
+    out = _option_png(args.out, "--out")
+    try:
+        images = resolve_images(args.inputs, step)
+        compose(images, out, labels=args.label, cols=cols, title=args.title)
+    except PanelError as exc:
+        raise UsageError(str(exc)) from None
+    print(f"wrote {out}")
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
-        return {"run": cmd_run, "worlds": cmd_worlds}[args.command](args)
+        return {"run": cmd_run, "sweep": cmd_sweep, "worlds": cmd_worlds, "plot": cmd_plot,
+                "panel": cmd_panel}[args.command](args)
     except (worlds.WorldError, UsageError) as exc:
         print(f"physswarm: error: {exc}", file=sys.stderr)
         return 2

@@ -64,18 +64,19 @@ def run(world: World, substrate: str = "lattice", seed: int = 0, steps: int | No
     steps = world.steps if steps is None else steps
     stop_at_light = world.stop_at_light if stop_at_light is None else stop_at_light
     rng = np.random.default_rng(seed)
-    sub = make_substrate(substrate, world, rng)
     if progress is None:
         progress = sys.stderr.isatty()
-    bar = _progress_bar(steps, world.name, substrate, progress)
     started = time.perf_counter()
-    snap = sub.snapshot(0)
-    rows = [metrics.row(snap, sub.scene)]
-    modules_initial = rows[0]["active"]
+    rows: list[dict] = []
     interrupted = False
-    try:
+    bar = None
+    try:  # from here on, whatever happens, the observers are closed (videos finished)
+        sub = make_substrate(substrate, world, rng)
+        snap = sub.snapshot(0)
+        rows.append(metrics.row(snap, sub.scene))
         for obs in observers:
             obs.on_step(snap, sub.scene)
+        bar = _progress_bar(steps, world.name, substrate, progress)
         for step in range(1, steps + 1):
             sub.step(rng)
             snap = sub.snapshot(step)
@@ -89,6 +90,8 @@ def run(world: World, substrate: str = "lattice", seed: int = 0, steps: int | No
             if stop_at_light and rows[-1]["light_reached"]:
                 break
     except KeyboardInterrupt:
+        if not rows:
+            raise  # interrupted before the start was recorded: nothing to write
         interrupted = True
     finally:
         if bar is not None:
@@ -100,7 +103,7 @@ def run(world: World, substrate: str = "lattice", seed: int = 0, steps: int | No
         "substrate": substrate,
         "seed": seed,
         "params": world.params,
-        "modules_initial": modules_initial,
+        "modules_initial": rows[0]["active"],
         **metrics.summary(rows),
         "interrupted": interrupted,
     }

@@ -1,0 +1,327 @@
+"""Off-screen drawing of a run: Scene + Snapshot -> RGB frame, for both substrates.
+
+A frame is a white research-figure canvas: the world (walls, the light source and its reach
+circle, modules as disks at their centres; lattice cells are disks at their hex centres) and, on
+the right, a legend with the potential colour scale. Active modules are shaded by potential with
+the "turbo" map (blue low, red high, as in the paper's Fig. 5), scaled 0 .. the frame's highest
+potential, because potentials grow as ~2^rounds and no fixed range suits every world; the legend
+prints that maximum. Dormant modules are light grey. A black dot marks a module in another
+module's shadow, a white dot one in a wall's shadow. Joints/bonds (snapshot contacts) are drawn
+on request.
+
+Disks are pre-drawn sprites (one per colour level) placed with one `Surface.fblits` call: a
+frame costs about 1 ms for a hundred modules, 4 ms for three thousand.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+
+# Never open a window or an audio device: frames are drawn into plain Surfaces.
+os.environ["SDL_VIDEODRIVER"] = "dummy"
+os.environ["SDL_AUDIODRIVER"] = "dummy"
+os.environ.setdefault("PYGAME_HIDE_SUPPORT_PROMPT", "1")
+
+import cv2  # noqa: E402
+import numpy as np  # noqa: E402
+import pygame  # noqa: E402
+
+from physswarm.snapshot import Scene, Snapshot  # noqa: E402
+from physswarm.view import LIGHT_NONE, LIGHT_SHADOWED  # noqa: E402
+
+#: Default frame size in pixels (multiples of 16, as video codecs like): the 100 x 86.6 world at
+#: ~8 px per module diameter, plus the legend.
+DEFAULT_SIZE = (960, 704)
+
+BACKGROUND = (255, 255, 255)
+FRAME_LINE = (190, 190, 190)
+TEXT = (20, 20, 20)
+WALL = (72, 80, 92)
+DORMANT = (205, 205, 205)
+DORMANT_EDGE = (150, 150, 150)
+LIGHT = (255, 185, 0)
+LIGHT_EDGE = (120, 80, 0)
+BOND = (40, 40, 40)
+MODULE_SHADOW_MARK = (0, 0, 0)
+WALL_SHADOW_MARK = (255, 255, 255)
+#: Colour levels of the potential scale (sprites are drawn once per level).
+LEVELS = 64
+#: Longest contact drawn as a bond, in diameters: longer ones wrap round the periodic lattice.
+MAX_BOND = 1.5
+
+
+def potential_colours(levels: int = LEVELS) -> np.ndarray:
+    """(levels, 3) uint8 colours of the potential scale, low to high."""
+    import matplotlib
+
+    rgba = matplotlib.colormaps["turbo"](np.linspace(0.0, 1.0, levels))
+    return np.round(rgba[:, :3] * 255).astype(np.uint8)
+
+
+def font(px: int) -> pygame.font.Font:
+    """pygame's default font at `px` pixels."""
+    if not pygame.font.get_init():
+        pygame.font.init()
+    return pygame.font.Font(None, px)
+
+
+def _disk_sprite(radius: float, fill, edge) -> tuple[pygame.Surface, float]:
+    """An anti-aliased disk of `radius` pixels with a one-pixel `edge`, as an alpha sprite.
+
+    Returns (sprite, offset of its centre from its corner). Coverage is found by 4 x 4
+    supersampling, because pygame's own circles round the radius down to whole pixels.
+    """
+    side = 2 * int(np.ceil(radius)) + 2
+    centre = side / 2
+    sub = (np.arange(side * 4) + 0.5) / 4 - centre
+    d = np.hypot(sub[:, None], sub[None, :])  # [x, y] like pygame's surfarray
+    inside = d <= radius
+    colour = np.where((d <= radius - 1.0)[..., None], np.asarray(fill, float), np.asarray(edge, float))
+    cover = inside.reshape(side, 4, side, 4).mean(axis=(1, 3))
+    summed = (colour * inside[..., None]).reshape(side, 4, side, 4, 3).sum(axis=(1, 3))
+    rgb = summed / np.maximum(cover * 16, 1)[..., None]
+    sprite = pygame.Surface((side, side), pygame.SRCALPHA)
+    pygame.surfarray.pixels3d(sprite)[...] = np.round(rgb).astype(np.uint8)
+    pygame.surfarray.pixels_alpha(sprite)[...] = np.round(cover * 255).astype(np.uint8)
+    return sprite, centre
+
+
+def _mark_radius(module_radius: float) -> float:
+    """Radius of the shadow dot on a module of `module_radius` pixels."""
+    return max(1.5, 0.35 * module_radius)
+
+
+def _darker(colour, factor: float = 0.6) -> tuple[int, int, int]:
+    return tuple(int(c * factor) for c in colour)
+
+
+class Renderer:
+    """Draws snapshots of one scene into RGB frames of `size` (width, height) pixels.
+
+    bonds:   also draw the snapshot's contacts (lattice faces / physics joints) as lines.
+    caption: text shown under the step number (e.g. world, substrate, seed).
+    view:    (x0, y0, x1, y1) part of the world to show, in diameters (default: all of it).
+    """
+
+    def __init__(self, size: tuple[int, int] = DEFAULT_SIZE, bonds: bool = False, caption: str = "",
+                 view: tuple[float, float, float, float] | None = None):
+        width, height = size
+        if width < 32 or height < 32:
+            raise ValueError(f"frame size {width}x{height} is too small (at least 32x32)")
+        self.size = (int(width), int(height))
+        self.bonds = bonds
+        self.caption = caption
+        if view is not None and not (view[0] < view[2] and view[1] < view[3]):
+            raise ValueError(f"view {view} must be (x0, y0, x1, y1) with x0 < x1 and y0 < y1")
+        self.view = view
+        self._scene: Scene | None = None
+        # Byte order B, G, R, X on any machine, so a frame is one fast colour conversion away.
+        masks = ((0xFF0000, 0xFF00, 0xFF, 0) if sys.byteorder == "little"
+                 else (0xFF00, 0xFF0000, 0xFF000000, 0))
+        self._surface = pygame.Surface(self.size, 0, 32, masks)
+
+    # --- geometry ---------------------------------------------------------------------------
+
+    def _layout(self, scene: Scene) -> None:
+        """Place the world box and the legend strip; fix the world -> pixel transform."""
+        width, height = self.size
+        self._pad = max(4, height // 60)
+        self._legend_w = max(60, width // 7)
+        box_w = width - self._legend_w - 3 * self._pad
+        box_h = height - 2 * self._pad
+        # The whole world by default: every module disk and wall fits (lattice centres start at 0).
+        r = scene.radius
+        self._view = self.view or (-r, -r, scene.size[0], scene.size[1])
+        view_w, view_h = self._view[2] - self._view[0], self._view[3] - self._view[1]
+        self._scale = min(box_w / view_w, box_h / view_h)
+        self._origin = (self._pad + (box_w - view_w * self._scale) / 2,
+                        self._pad + (box_h - view_h * self._scale) / 2)
+        # Everything of the world is drawn clipped to its box, off the legend.
+        self._box = pygame.Rect(round(self._origin[0]), round(self._origin[1]),
+                                round(view_w * self._scale), round(view_h * self._scale))
+
+    def to_pixels(self, scene: Scene, points) -> np.ndarray:
+        """(n, 2) pixel coordinates (x right, y down; pixel (i, j) covers [i, i+1) x [j, j+1))
+        of world points (x right, y up)."""
+        if scene is not self._scene:
+            self._prepare(scene)
+        pts = np.asarray(points, dtype=float).reshape(-1, 2)
+        x = self._origin[0] + (pts[:, 0] - self._view[0]) * self._scale
+        y = self._origin[1] + (self._view[3] - pts[:, 1]) * self._scale
+        return np.stack([x, y], axis=1)
+
+    # --- what does not change during a run ----------------------------------------------------
+
+    def _prepare(self, scene: Scene) -> None:
+        self._scene = scene
+        self._layout(scene)
+        rpx = scene.radius * self._scale
+        self._levels = potential_colours()
+        self._active_sprites = [_disk_sprite(rpx, tuple(int(v) for v in c), _darker(c))[0]
+                                for c in self._levels]
+        self._dormant_sprite, self._sprite_centre = _disk_sprite(rpx, DORMANT, DORMANT_EDGE)
+        self._marks = {code: _disk_sprite(_mark_radius(rpx), colour, colour)[0]
+                       for code, colour in ((LIGHT_SHADOWED, MODULE_SHADOW_MARK),
+                                            (LIGHT_NONE, WALL_SHADOW_MARK))}
+        self._font = font(max(12, self.size[1] // 34))
+        self._small = font(max(11, self.size[1] // 44))
+        self._base = self._draw_base(scene)
+
+    def _draw_base(self, scene: Scene) -> pygame.Surface:
+        """Background, world frame, walls and the static part of the legend."""
+        base = pygame.Surface(self.size)
+        base.fill(BACKGROUND)
+        pygame.draw.rect(base, FRAME_LINE, self._box.inflate(2, 2), 1)
+        base.set_clip(self._box)
+        for wx0, wy0, wx1, wy1 in np.asarray(scene.walls, dtype=float).reshape(-1, 4):
+            (px0, py1), (px1, py0) = self.to_pixels(scene, [(wx0, wy0), (wx1, wy1)])
+            pygame.draw.rect(base, WALL, pygame.Rect(round(px0), round(py0),
+                                                     round(px1 - px0), round(py1 - py0)))
+        base.set_clip(None)
+        self._draw_legend(base, scene)
+        return base
+
+    def _draw_legend(self, surf: pygame.Surface, scene: Scene) -> None:
+        width, height = self.size
+        left = width - self._legend_w - self._pad
+        line = self._small.get_linesize()
+        y = self._pad
+        surf.blit(self._small.render("potential", True, TEXT), (left, y))
+        y += line + 2
+        # Colour bar, high at the top; the "frame max" label is written per frame above it.
+        bar_w = max(8, self._legend_w // 5)
+        self._bar_top = y + line
+        bar_h = max(20, int(0.45 * height) - self._bar_top)
+        column = self._levels[LEVELS - 1 - np.arange(bar_h) * LEVELS // bar_h]
+        bar = pygame.surfarray.make_surface(np.broadcast_to(column[None], (bar_w, bar_h, 3)).copy())
+        surf.blit(bar, (left, self._bar_top))
+        pygame.draw.rect(surf, TEXT, (left, self._bar_top, bar_w, bar_h), 1)
+        self._bar_label_x = left
+        surf.blit(self._small.render("0", True, TEXT), (left + bar_w + 4, self._bar_top + bar_h - line))
+        y = self._bar_top + bar_h + line
+        # Swatches are drawn like the modules, but no taller than a line of text.
+        r = min(scene.radius * self._scale, 0.4 * line)
+        example = tuple(int(v) for v in self._levels[LEVELS * 3 // 4])
+        active, centre = _disk_sprite(r, example, _darker(example))
+        swatches = [(active, "active"), (_disk_sprite(r, DORMANT, DORMANT_EDGE)[0], "dormant")]
+        if scene.light is not None:
+            marks = [(MODULE_SHADOW_MARK, "module shadow")]
+            marks += [(WALL_SHADOW_MARK, "wall shadow")] if len(scene.walls) else []
+            for colour, label in marks:
+                sprite, mark = active.copy(), _disk_sprite(_mark_radius(r), colour, colour)[0]
+                sprite.blit(mark, (round(centre - mark.get_width() / 2),) * 2)
+                swatches.append((sprite, label))
+        row = max(line, 2 * centre) + 4
+        text_x = left + 2 * centre + 4
+        for sprite, label in swatches:
+            surf.blit(sprite, (left, y + (row - sprite.get_height()) // 2))
+            surf.blit(self._small.render(label, True, TEXT), (text_x, y + (row - line) // 2))
+            y += row
+        if len(scene.walls):
+            side = round(2 * r)
+            pygame.draw.rect(surf, WALL, (left + centre - r, y + (row - side) // 2, side, side))
+            surf.blit(self._small.render("wall", True, TEXT), (text_x, y + (row - line) // 2))
+            y += row
+        if scene.light is not None:
+            sun = 0.25 * line  # rays reach 1.7 x this
+            self._draw_light(surf, (left + centre, y + row / 2), sun)
+            surf.blit(self._small.render("light", True, TEXT), (text_x, y + (row - line) // 2))
+
+    @staticmethod
+    def _draw_light(surf: pygame.Surface, centre, radius: float) -> None:
+        """The light source: a gold disk with eight rays."""
+        cx, cy = centre
+        for a in np.arange(8) * np.pi / 4:
+            c, s = np.cos(a), np.sin(a)
+            pygame.draw.line(surf, LIGHT_EDGE, (cx + c * radius, cy + s * radius),
+                             (cx + 1.7 * c * radius, cy + 1.7 * s * radius), max(1, round(radius / 4)))
+        pygame.draw.circle(surf, LIGHT_EDGE, (cx, cy), radius)
+        pygame.draw.circle(surf, LIGHT, (cx, cy), max(1.0, radius - 1.5))
+
+    # --- one frame ----------------------------------------------------------------------------
+
+    def render(self, snapshot: Snapshot, scene: Scene) -> np.ndarray:
+        """The frame of `snapshot`: (height, width, 3) uint8 RGB."""
+        if scene is not self._scene:
+            self._prepare(scene)
+        surf = self._surface
+        surf.blit(self._base, (0, 0))
+        corner = self.to_pixels(scene, snapshot.positions) - self._sprite_centre
+        corner = np.round(corner).astype(int).tolist()
+        active = np.asarray(snapshot.active, dtype=bool)
+        potential = np.asarray(snapshot.potential, dtype=float)
+        top = float(potential[active].max()) if active.any() else 0.0
+        level = np.zeros(len(active), dtype=int)
+        if top > 0:
+            level = np.clip((potential / top * (LEVELS - 1)).round().astype(int), 0, LEVELS - 1)
+        dormant_rows = np.flatnonzero(~active).tolist()
+        active_rows = np.flatnonzero(active).tolist()
+        sprites = self._active_sprites
+        surf.set_clip(self._box)
+        surf.fblits([(self._dormant_sprite, corner[i]) for i in dormant_rows]
+                    + [(sprites[lv], corner[i]) for i, lv in zip(active_rows, level[active].tolist())])
+        if self.bonds and len(snapshot.contacts):
+            self._draw_bonds(surf, scene, snapshot)
+        if scene.light is not None:
+            self._draw_marks(surf, scene, snapshot, active)
+            centre = self.to_pixels(scene, scene.light)[0]
+            pygame.draw.circle(surf, LIGHT_EDGE, centre, scene.reach_radius * self._scale, 1)
+            self._draw_light(surf, centre, max(4.0, 0.7 * self._scale))
+        surf.set_clip(None)
+        self._draw_text(surf, snapshot.step, top)
+        return self._rgb()
+
+    def _rgb(self) -> np.ndarray:
+        """The surface as a new RGB array: its pixels are B, G, R, X bytes (see __init__)."""
+        width, height = self.size
+        raw = np.frombuffer(self._surface.get_buffer(), dtype=np.uint8)
+        bgrx = raw.reshape(height, self._surface.get_pitch() // 4, 4)[:, :width]
+        return cv2.cvtColor(bgrx, cv2.COLOR_BGRA2RGB)
+
+    def _draw_marks(self, surf, scene: Scene, snapshot: Snapshot, active: np.ndarray) -> None:
+        code = np.asarray(snapshot.light)
+        marks = []
+        for value, sprite in self._marks.items():
+            if value == LIGHT_NONE and not len(scene.walls):
+                continue  # no wall, no wall shadow (LIGHT_NONE then only means "not sensed yet")
+            rows = np.flatnonzero(active & (code == value))
+            if rows.size:
+                at = np.round(self.to_pixels(scene, snapshot.positions[rows]) - sprite.get_width() / 2)
+                marks += [(sprite, p) for p in at.astype(int).tolist()]
+        surf.fblits(marks)
+
+    def _draw_bonds(self, surf, scene: Scene, snapshot: Snapshot) -> None:
+        """Contacts as one-pixel lines, rasterised with numpy (thousands per frame)."""
+        pairs = np.asarray(snapshot.contacts, dtype=int).reshape(-1, 2)
+        a, b = snapshot.positions[pairs[:, 0]], snapshot.positions[pairs[:, 1]]
+        keep = np.linalg.norm(a - b, axis=1) <= MAX_BOND
+        pa, pb = self.to_pixels(scene, a[keep]), self.to_pixels(scene, b[keep])
+        samples = max(2, int(np.ceil(MAX_BOND * self._scale)) + 1)
+        t = np.linspace(0.0, 1.0, samples)[None, :, None]
+        pts = np.floor(pa[:, None] + (pb - pa)[:, None] * t).reshape(-1, 2).astype(int)
+        box = self._box
+        pts = pts[(pts[:, 0] >= box.left) & (pts[:, 0] < box.right)
+                  & (pts[:, 1] >= box.top) & (pts[:, 1] < box.bottom)]
+        pixels = pygame.surfarray.pixels3d(surf)
+        pixels[pts[:, 0], pts[:, 1]] = BOND
+        del pixels  # unlocks the surface
+
+    def _draw_text(self, surf, step: int, top: float) -> None:
+        x = self._origin[0] + self._pad
+        y = self._origin[1] + self._pad
+        surf.blit(self._font.render(f"step {step}", True, TEXT), (x, y))
+        if self.caption:
+            surf.blit(self._small.render(self.caption, True, TEXT), (x, y + self._font.get_linesize()))
+        label = f"{top:,.0f}" if top >= 1 else f"{top:.2g}"
+        surf.blit(self._small.render(f"max {label}", True, TEXT),
+                  (self._bar_label_x, self._bar_top - self._small.get_linesize()))
+
+
+def save_png(path, frame: np.ndarray) -> None:
+    """Write an RGB (height, width, 3) uint8 image as PNG, whole or not at all."""
+    path = os.fspath(path)
+    tmp = path[:-4] + ".tmp.png" if path.lower().endswith(".png") else path + ".tmp.png"
+    if not cv2.imwrite(tmp, np.ascontiguousarray(frame[..., ::-1])):
+        raise OSError(f"could not write '{path}'")
+    os.replace(tmp, path)

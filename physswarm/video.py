@@ -1,0 +1,174 @@
+"""Video writers: H.264 MP4 through imageio-ffmpeg's ffmpeg, or OpenCV's mp4v MP4.
+
+`resolve_codec` picks and checks the codec before a run starts, so an unavailable one is an
+error up front. Writers take RGB uint8 frames, write to ``NAME.part.mp4`` and rename it to the
+final path on `close()`; closing after Ctrl-C gives a complete, playable file of the frames
+written so far.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import tempfile
+from contextlib import contextmanager
+from functools import lru_cache
+from pathlib import Path
+
+import numpy as np
+
+#: "auto" is H.264 when imageio-ffmpeg (with libx264) is installed, else mp4v.
+CODECS = ("auto", "h264", "mp4v")
+
+
+class CodecError(ValueError):
+    """The requested codec cannot be used here; the message says why and what to install."""
+
+
+_NO_H264 = "codec 'h264' needs imageio-ffmpeg with libx264: pip install 'physswarm[video]'"
+
+
+@lru_cache(maxsize=None)
+def _ffmpeg_with_x264() -> str | None:
+    """Path of imageio-ffmpeg's ffmpeg if it can encode with libx264, else None."""
+    try:
+        import imageio_ffmpeg
+
+        exe = imageio_ffmpeg.get_ffmpeg_exe()
+        encoders = subprocess.run([exe, "-hide_banner", "-encoders"], capture_output=True,
+                                  text=True, timeout=30).stdout
+    except (ImportError, RuntimeError, OSError, subprocess.SubprocessError):
+        return None
+    return exe if " libx264 " in encoders else None
+
+
+@lru_cache(maxsize=None)
+def _mp4v_works() -> bool:
+    """True when this OpenCV build can write mp4v MP4 files (tried on a scratch file)."""
+    import cv2
+
+    with tempfile.TemporaryDirectory() as folder:
+        writer = cv2.VideoWriter(os.path.join(folder, "probe.mp4"), cv2.VideoWriter_fourcc(*"mp4v"),
+                                 10.0, (32, 32))
+        ok = writer.isOpened()
+        writer.release()
+    return ok
+
+
+def resolve_codec(name: str = "auto") -> str:
+    """The codec to use, "h264" or "mp4v", for the request `name` (one of `CODECS`).
+
+    Raises CodecError when the requested codec is not available. "auto" falling back to mp4v
+    prints a one-line notice on stderr.
+    """
+    if name not in CODECS:
+        raise CodecError(f"unknown codec '{name}': choose one of {', '.join(CODECS)}")
+    if name in ("auto", "h264") and _ffmpeg_with_x264():
+        return "h264"
+    if name == "h264":
+        raise CodecError(_NO_H264)
+    if not _mp4v_works():
+        raise CodecError("codec 'mp4v' is not available in this OpenCV build"
+                         + (" and imageio-ffmpeg is not installed" if name == "auto" else ""))
+    if name == "auto":
+        print("physswarm: notice: imageio-ffmpeg not installed, writing OpenCV mp4v MP4, which "
+              "browsers may not play (pip install 'physswarm[video]' for H.264)", file=sys.stderr)
+    return "mp4v"
+
+
+@contextmanager
+def _sigint_deferred():
+    """Hold Ctrl-C back until the block is done: a frame half-sent to ffmpeg would shift every
+    later byte, garbling the frame that `close()` still adds."""
+    if not hasattr(signal, "pthread_sigmask"):
+        yield
+        return
+    old = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, old)
+
+
+class VideoWriter:
+    """Writes RGB frames of `size` (width, height) at `fps` to an MP4 file with `codec`."""
+
+    def __init__(self, path: Path, size: tuple[int, int], fps: float, codec: str = "h264"):
+        width, height = size
+        if width % 2 or height % 2:
+            raise ValueError(f"video size {width}x{height} must be even (yuv420p)")
+        self.path, self.size, self.fps, self.codec = Path(path), (width, height), fps, codec
+        self.frames = 0
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self._part = self.path.with_name(self.path.stem + ".part.mp4")
+        if codec == "h264":
+            self._open_ffmpeg()
+        elif codec == "mp4v":
+            import cv2
+
+            self._cv = cv2.VideoWriter(str(self._part), cv2.VideoWriter_fourcc(*"mp4v"), float(fps),
+                                       (width, height))
+            if not self._cv.isOpened():
+                raise OSError(f"OpenCV could not open '{self._part}' for writing")
+        else:
+            raise CodecError(f"unknown codec '{codec}': choose h264 or mp4v")
+        self._closed = False
+
+    def _open_ffmpeg(self) -> None:
+        exe = _ffmpeg_with_x264()
+        if exe is None:
+            raise CodecError(_NO_H264)
+        width, height = self.size
+        cmd = [exe, "-hide_banner", "-loglevel", "error", "-y",
+               "-f", "rawvideo", "-pix_fmt", "rgb24", "-s", f"{width}x{height}", "-r", f"{self.fps:g}",
+               "-i", "-", "-an",
+               # ultrafast: encoding must cost less than the (fast) simulation; the flat figure
+               # frames still come out at a few KB each.
+               "-c:v", "libx264", "-preset", "ultrafast", "-crf", "20", "-pix_fmt", "yuv420p",
+               "-movflags", "+faststart", str(self._part)]
+        self._log = tempfile.TemporaryFile()
+        # A session of its own: Ctrl-C in the terminal reaches Python only, which then closes
+        # the pipe so that ffmpeg finishes the file properly.
+        self._proc = subprocess.Popen(cmd, stdin=subprocess.PIPE, stdout=subprocess.DEVNULL,
+                                      stderr=self._log, start_new_session=True)
+
+    def write(self, frame: np.ndarray) -> None:
+        """Append one (height, width, 3) uint8 RGB frame."""
+        if frame.shape != (self.size[1], self.size[0], 3) or frame.dtype != np.uint8:
+            raise ValueError(f"frame of shape {frame.shape} {frame.dtype}, expected "
+                             f"({self.size[1]}, {self.size[0]}, 3) uint8")
+        with _sigint_deferred():
+            if self.codec == "h264":
+                try:
+                    self._proc.stdin.write(np.ascontiguousarray(frame).data)
+                except BrokenPipeError:
+                    raise OSError(f"ffmpeg stopped while writing '{self.path}': "
+                                  f"{self._ffmpeg_log()}") from None
+            else:
+                self._cv.write(np.ascontiguousarray(frame[..., ::-1]))
+            self.frames += 1
+
+    def _ffmpeg_log(self) -> str:
+        self._log.seek(0)
+        return self._log.read().decode(errors="replace").strip() or "no message"
+
+    def close(self) -> None:
+        """Finish the file and move it to `path` (idempotent)."""
+        if self._closed:
+            return
+        self._closed = True
+        if self.codec == "h264":
+            try:
+                self._proc.stdin.close()
+            except BrokenPipeError:
+                pass  # ffmpeg already gone: its exit status below says why
+            status = self._proc.wait()
+            message = self._ffmpeg_log()
+            self._log.close()
+            if status != 0:
+                raise OSError(f"ffmpeg failed writing '{self.path}' (status {status}): {message}")
+        else:
+            self._cv.release()
+        os.replace(self._part, self.path)

@@ -1,0 +1,78 @@
+"""The physswarm command: outputs, listing, and one-line errors that write nothing."""
+
+import csv
+import json
+import subprocess
+import sys
+
+import pytest
+
+from physswarm import cli, metrics
+
+SUMMARY_KEYS = {"world", "substrate", "seed", "params", "steps_run", "modules_initial",
+                "active_final", "dormant_final", "groups_final", "steps_to_light",
+                "shape_index_mean", "shape_raw_mean", "interrupted"}
+
+
+def test_run_writes_summary_and_metrics(tmp_path, capsys):
+    out = tmp_path / "run"
+    assert cli.main(["run", "light", "--substrate", "lattice", "--steps", "30", "--seed", "2",
+                     "--set", "p=4", "--out", str(out)]) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert SUMMARY_KEYS <= summary.keys()
+    assert summary["params"]["p"] == 4.0 and summary["steps_run"] == 30
+    assert summary["steps_to_light"] is None and summary["modules_initial"] == 89
+    with open(out / "metrics.csv") as fh:
+        rows = list(csv.DictReader(fh))
+    assert tuple(rows[0]) == metrics.COLUMNS
+    assert [int(r["step"]) for r in rows] == list(range(31))
+    assert "light not reached" in capsys.readouterr().out
+
+
+def test_worlds_lists_every_bundled_world(capsys):
+    assert cli.main(["worlds"]) == 0
+    listed = {line.split()[0] for line in capsys.readouterr().out.splitlines()}
+    assert {"aggregate", "light", "wall_gap5", "wall_gap3", "growth", "replication",
+            "reticulate"} <= listed
+
+
+@pytest.mark.parametrize("args, names", [
+    (["run", "light", "--set", "w=1.5"], "'w' = 1.5"),
+    (["run", "light", "--set", "bogus=1"], "'bogus'"),
+    (["run", "no_such_world"], "'no_such_world'"),
+    (["run", "light", "--set", "R"], "'R'"),
+])
+def test_bad_input_is_one_line_exit_2_nothing_written(tmp_path, args, names):
+    out = tmp_path / "never"
+    proc = subprocess.run([sys.executable, "-m", "physswarm.cli", *args, "--out", str(out)],
+                          capture_output=True, text=True, cwd=tmp_path)
+    assert proc.returncode == 2
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and names in lines[0]
+    assert not out.exists()
+
+
+def test_sweep_writes_one_row_per_run(tmp_path):
+    out = tmp_path / "sweep.csv"
+    assert cli.main(["sweep", "aggregate", "--grid", "p=0,8", "--seeds", "0-1", "--steps", "5",
+                     "--out", str(out)]) == 0
+    with open(out) as fh:
+        rows = list(csv.DictReader(fh))
+    assert [(r["p"], r["seed"]) for r in rows] == [("0", "0"), ("0", "1"), ("8", "0"), ("8", "1")]
+    assert all(r["steps_run"] == "5" for r in rows)
+
+
+def test_same_seed_same_bytes_in_two_processes(tmp_path):
+    outputs = []
+    for name in ("a", "b"):
+        out = tmp_path / name
+        subprocess.run([sys.executable, "-m", "physswarm.cli", "run", "growth", "--substrate",
+                        "lattice", "--steps", "60", "--seed", "11", "--quiet", "--out", str(out)],
+                       check=True, cwd=tmp_path)
+        outputs.append(((out / "summary.json").read_bytes(), (out / "metrics.csv").read_bytes()))
+    assert outputs[0] == outputs[1]
+    other = tmp_path / "c"
+    subprocess.run([sys.executable, "-m", "physswarm.cli", "run", "growth", "--substrate",
+                    "lattice", "--steps", "60", "--seed", "12", "--quiet", "--out", str(other)],
+                   check=True, cwd=tmp_path)
+    assert (other / "metrics.csv").read_bytes() != outputs[0][1]
