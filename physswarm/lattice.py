@@ -48,6 +48,33 @@ def settle(cells, rank, stays, within_two, blocking):
     return settled
 
 
+def wall_cells(world: World, grid: HexGrid) -> np.ndarray:
+    """(size,) True on the world's wall cells: columns wall_x, all rows but the opening."""
+    if not world.wall:
+        return np.zeros(grid.size, dtype=bool)
+    col, row = grid.col_row(np.arange(grid.size))
+    x0, x1 = world.wall_x
+    first, last = world.opening_rows
+    return (col >= x0 - 1) & (col <= x1 - 1) & ~((row >= first - 1) & (row <= last - 1))
+
+
+def start_cells(world: World, grid: HexGrid, rng: np.random.Generator):
+    """(wall mask, cells of the modules, how many of them are active) at the start.
+
+    Active: every cell whose centre is within R of `start`, distance sqrt(dx^2 + (dy*sqrt3/2)^2)
+    on cell indices; dormant: each other empty cell with probability q. Both substrates start
+    from these cells, with the same draws.
+    """
+    col, row = grid.col_row(np.arange(grid.size))
+    wall = wall_cells(world, grid)
+    sx, sy = world.start
+    dist = np.hypot(col - (sx - 1), (row - (sy - 1)) * np.sqrt(3.0) / 2.0)
+    start = (dist <= world.R) & ~wall
+    dormant = ~start & ~wall & (rng.random(grid.size) < world.q)
+    cells = np.concatenate([np.flatnonzero(start), np.flatnonzero(dormant)])
+    return wall, cells, int(np.count_nonzero(start))
+
+
 class LatticeSubstrate:
     """Cells, walls and modules of one lattice world; `step` runs one time step."""
 
@@ -56,19 +83,9 @@ class LatticeSubstrate:
     def __init__(self, world: World, controller, rng: np.random.Generator):
         self.world, self.controller = world, controller
         self.grid = grid = HexGrid(world.width, world.height)
-        col, row = grid.col_row(np.arange(grid.size))
-        self.wall = np.zeros(grid.size, dtype=bool)
-        if world.wall:
-            x0, x1 = world.wall_x
-            first, last = world.opening_rows
-            self.wall = (col >= x0 - 1) & (col <= x1 - 1) & ~((row >= first - 1) & (row <= last - 1))
-        sx, sy = world.start
-        dist = np.hypot(col - (sx - 1), (row - (sy - 1)) * np.sqrt(3.0) / 2.0)
-        start = (dist <= world.R) & ~self.wall
-        dormant = ~start & ~self.wall & (rng.random(grid.size) < world.q)
-        self.cell = np.concatenate([np.flatnonzero(start), np.flatnonzero(dormant)])
+        self.wall, self.cell, n_active = start_cells(world, grid, rng)
         n = self.cell.size
-        self.active = np.arange(n) < np.count_nonzero(start)
+        self.active = np.arange(n) < n_active
         self.occupant = np.full(grid.size, -1, dtype=np.int64)
         self.occupant[self.cell] = np.arange(n)
         self.potential = np.zeros(n)
