@@ -42,7 +42,7 @@ class TuringParams:
     X: int = 20
     rounds: int = 20
     exchange: str = "clean"  # "clean" simultaneous rule, or the published "program" variant
-    guard: str = "program"  # guard at 2-3 neighbours ("program") or at every count ("every")
+    guard: str = "every"  # guard at every neighbour count, or only at 2-3 ("program")
     dormancy: str = "fixed"  # P < 0 ("fixed") or P < t, t uniform integer in dormancy_range
     dormancy_range: tuple[int, int] = (-7, 1)
     shadow_transmission: float = 1.0
@@ -175,7 +175,7 @@ def _choose_face(allowed_bits: np.ndarray, pick: np.ndarray) -> np.ndarray:
 # --- step 5: the decision to move ----------------------------------------------------------
 
 
-def guard_rule(occ: np.ndarray, empty: np.ndarray, linked: np.ndarray, guard: str = "program"
+def guard_rule(occ: np.ndarray, empty: np.ndarray, linked: np.ndarray, guard: str = "every"
                ) -> np.ndarray:
     """(n, 6) faces a module may move into: candidates left by the connectivity guard.
 
@@ -210,7 +210,7 @@ def _guard_table(guard: str) -> np.ndarray:
     return face_bits(guard_rule(occ, empty & ~occ, linked & occ & occ[:, NEXT], guard))
 
 
-def allowed_targets(view: FaceView, guard: str = "program") -> np.ndarray:
+def allowed_targets(view: FaceView, guard: str = "every") -> np.ndarray:
     """The faces each module of the view may move into, as face_bits (see `guard_rule`)."""
     code = face_bits(view.occupied) | face_bits(view.empty) << 6 | face_bits(view.linked) << 12
     return _guard_table(guard)[code]

@@ -23,7 +23,7 @@ from pathlib import Path
 from physswarm import world as worlds
 from physswarm.run import SUBSTRATES, run
 
-DEFAULT_SUBSTRATE = "lattice"
+DEFAULT_SUBSTRATE = "physics"
 
 
 class UsageError(Exception):

@@ -40,7 +40,7 @@ class Snapshot:
     potential: (M,) potential of this step (0 for dormant and just-revived modules).
     light:     (M,) exposure code (physswarm.view.LIGHT_*) as last sensed.
     contacts:  (E, 2) pairs of active modules that are neighbours (lattice faces / physics bonds).
-    moved:     number of moves completed during this step.
+    moved:     number of moves made (lattice) or started (physics) during this step.
     """
 
     step: int

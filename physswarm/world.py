@@ -63,8 +63,12 @@ SCHEMA: dict[str, Key] = {
     "rounds": Key(int, 20, "integer 1..200", lambda v: 1 <= v <= 200, "token-exchange rounds per step"),
     "exchange": Key(str, "clean", "'clean' or 'program'", lambda v: v in ("clean", "program"),
                     "token exchange: clean simultaneous rule, or the published program's"),
-    "guard": Key(str, "program", "'program' or 'every'", lambda v: v in ("program", "every"),
-                 "connectivity guard for 2-3 neighbours (program) or every neighbour count"),
+    # The guard at every neighbour count is the default: on the lattice it allows exactly the
+    # moves the program's guard (2-3 neighbours) allows, because neighbours on adjacent cells
+    # always touch there (tests/test_lattice.py shows identical runs); between disks the
+    # program's guard lets a module leave a spot that only it held together, and groups split.
+    "guard": Key(str, "every", "'program' or 'every'", lambda v: v in ("program", "every"),
+                 "link-aware connectivity guard at every neighbour count, or only at 2-3 (program)"),
     "dormancy": Key(str, "fixed", "'fixed' or 'random'", lambda v: v in ("fixed", "random"),
                     "dormant when P < 0 (fixed) or P < t, t uniform in dormancy_range (random)"),
     "dormancy_range": Key(list, [-7, 1], "[lo, hi] integers, lo <= hi",
@@ -83,6 +87,35 @@ SCHEMA: dict[str, Key] = {
     "wall_gap": Key(int, 5, "integer 1..height-1", lambda v: v >= 1, "opening, in cells (rows)"),
     "wall_gap_centre": Key(int, 50, "row inside the lattice (1-based)", _ANY,
                            "middle row of the opening"),
+    # physics substrate (ignored by the lattice); lengths in module diameters, mass 1 per module
+    "module_radius": Key((int, float), 0.5, "0.3 <= value <= 0.5", lambda v: 0.3 <= v <= 0.5,
+                         "radius of a disk module (0.5: neighbours touch at one cell's spacing)"),
+    "damping": Key((int, float), 4.0, "0 < value <= 50", lambda v: 0 < v <= 50,
+                   "floor friction: linear velocity damping rate, per unit time"),
+    "thrust": Key((int, float), 16.0, "0 < value <= 100", lambda v: 0 < v <= 100,
+                  "largest thrust a module's motor exerts (module mass 1)"),
+    "dt": Key((int, float), 0.04, "0 < value <= 0.1", lambda v: 0 < v <= 0.1,
+              "length of one Pymunk substep"),
+    "substeps": Key(int, 60, "integer 1..2000, a multiple of move_rounds",
+                    lambda v: 1 <= v <= 2000, "Pymunk substeps per control step"),
+    "move_rounds": Key(int, 2, "integer 1..50 dividing substeps", lambda v: 1 <= v <= 50,
+                       "move rounds per control step (movers in a round are 2 faces apart)"),
+    "move_timeout": Key(int, 22, "integer 1..2000, below substeps / move_rounds",
+                        lambda v: 1 <= v <= 2000,
+                        "substeps a move may take to arrive; then it drives back until the round ends"),
+    "solver_iterations": Key(int, 20, "integer 1..200", lambda v: 1 <= v <= 200,
+                             "Pymunk solver iterations per substep"),
+    "bond_stiffness": Key((int, float), 200.0, "0 < value <= 10000", lambda v: 0 < v <= 10000,
+                          "spring constant of a magnetic bond (force per diameter of stretch)"),
+    "bond_damping": Key((int, float), 10.0, "value >= 0", lambda v: v >= 0,
+                        "damping of a magnetic bond"),
+    "break_force": Key((int, float), 120.0, "value > 0", lambda v: v > 0,
+                       "a bond whose spring load exceeds this force breaks"),
+    "latch_distance": Key((int, float), 1.3, "1 <= value <= 1.5", lambda v: 1 <= v <= 1.5,
+                          "active modules this close (centre distance, diameters) latch together"),
+    "touch_distance": Key((int, float), 1.05, "1 <= value <= latch_distance",
+                          lambda v: 1 <= v <= 1.5,
+                          "centre distance within which a module is seen on a face"),
     # run
     "steps": Key(int, 10000, "integer >= 1", lambda v: v >= 1, "control steps to run at most"),
     "stop_at_light": Key(bool, True, "true or false", _ANY, "stop when the light is reached"),
@@ -221,6 +254,21 @@ def validate(raw: dict, name: str = "world") -> World:
     if params["wall_gap"] >= h:
         raise WorldError(f"world key 'wall_gap' = {params['wall_gap']} is out of range: "
                          f"the opening must be narrower than the wall (1..{h - 1} rows)")
+    if params["substeps"] % params["move_rounds"]:
+        raise WorldError(f"world key 'move_rounds' = {params['move_rounds']} is out of range: "
+                         f"it must divide substeps = {params['substeps']}")
+    if params["move_timeout"] >= params["substeps"] // params["move_rounds"]:
+        raise WorldError(f"world key 'move_timeout' = {params['move_timeout']} is out of range: "
+                         f"must be below substeps / move_rounds = "
+                         f"{params['substeps'] // params['move_rounds']} (time to drive back)")
+    if params["touch_distance"] > params["latch_distance"]:
+        raise WorldError(f"world key 'touch_distance' = {params['touch_distance']} is out of range: "
+                         f"must be at most latch_distance = {params['latch_distance']}")
+    fresh_load = params["bond_stiffness"] * (params["latch_distance"] - 1) * 2 * params["module_radius"]
+    if params["break_force"] <= fresh_load:
+        raise WorldError(f"world key 'break_force' = {params['break_force']} is out of range: "
+                         f"must exceed the load of a bond latched at latch_distance "
+                         f"(bond_stiffness x stretch = {fresh_load:g})")
     world = World(name, params)
     first, last = world.opening_rows
     if first < 1 or last > h:

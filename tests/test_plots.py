@@ -24,7 +24,8 @@ def runs(tmp_path_factory) -> list[Path]:
     dirs = []
     for p in (0, 8):
         out = root / f"p{p}"
-        assert cli.main(["run", "aggregate", "--steps", "20", "--set", f"p={p}", "--out", str(out),
+        assert cli.main(["run", "aggregate", "--substrate", "lattice", "--steps", "20",
+                         "--set", f"p={p}", "--out", str(out),
                          "--snapshots", "20", "--size", "200x160", "--quiet"]) == 0
         dirs.append(out)
     return dirs

@@ -221,3 +221,17 @@ def test_dormant_walk_is_uniform_over_empty_faces(rng):
     counts = np.bincount(faces, minlength=6) / n
     assert counts[0] == 0 and counts[1] == 0
     np.testing.assert_allclose(counts[2:], 0.25, atol=0.015)
+
+
+def test_both_guards_agree_wherever_adjacent_neighbours_touch():
+    """On the lattice (adjacent neighbours always touch) guard="every" allows exactly what the
+    program's guard allows, for every pattern of neighbours and empty faces."""
+    codes = np.arange(64 * 64)
+    occ = (codes[:, None] >> np.arange(6)) & 1 == 1
+    empty = ((codes[:, None] >> np.arange(6, 12)) & 1 == 1) & ~occ
+    linked = occ & np.roll(occ, -1, axis=1)
+    np.testing.assert_array_equal(turing.guard_rule(occ, empty, linked, "program"),
+                                  turing.guard_rule(occ, empty, linked, "every"))
+    unlinked = linked & (np.arange(6) == 0)  # break one contact: now they differ
+    assert (turing.guard_rule(occ, empty, linked & ~unlinked, "program")
+            != turing.guard_rule(occ, empty, linked & ~unlinked, "every")).any()

@@ -1,0 +1,116 @@
+"""Magnetic bonds: springs at contact distance between active modules, made and broken here.
+
+A bond is a Pymunk damped spring of rest length one diameter between two module centres: it
+holds touching modules together yet yields (the compliance a flanked move squeezes through).
+Pymunk never breaks a constraint, so breaking is done here: a bond whose spring load
+(stiffness x stretch) exceeds the breaking force is removed. Bonds are kept as a sorted table
+of module pairs (i < j); constraints are added and removed in table order, so the solver sees
+the same sequence in every run.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pymunk
+
+
+def member(values: np.ndarray, sorted_keys: np.ndarray) -> np.ndarray:
+    """Elementwise: is each value in the sorted key array?"""
+    if sorted_keys.size == 0:
+        return np.zeros(np.shape(values), dtype=bool)
+    at = np.minimum(np.searchsorted(sorted_keys, values), sorted_keys.size - 1)
+    return sorted_keys[at] == values
+
+
+class Bonds:
+    """The set of magnetic bonds between modules."""
+
+    def __init__(self, space: pymunk.Space, bodies: list[pymunk.Body], stiffness: float,
+                 damping: float, break_force: float, rest: float):
+        self.space, self.bodies = space, bodies
+        self.stiffness, self.damping = stiffness, damping
+        self.break_force, self.rest = break_force, rest
+        self.n = len(bodies)
+        self.pairs = np.zeros((0, 2), dtype=np.int64)
+        self._springs: list[pymunk.DampedSpring] = []
+        self.broken = 0  # bonds broken by load, over the run
+
+    @property
+    def keys(self) -> np.ndarray:
+        """Sorted pair keys i * n + j of the bonds."""
+        return self.pairs[:, 0] * self.n + self.pairs[:, 1]
+
+    def has(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """Elementwise: are modules a and b bonded?"""
+        lo, hi = np.minimum(a, b), np.maximum(a, b)
+        return member(lo * self.n + hi, self.keys)
+
+    def add(self, pairs: np.ndarray) -> None:
+        """Latch the given module pairs (any order; pairs already bonded are skipped)."""
+        if len(pairs) == 0:
+            return
+        pairs = np.sort(np.asarray(pairs, dtype=np.int64), axis=1)
+        keys = np.unique(pairs[:, 0] * self.n + pairs[:, 1])
+        keys = keys[~member(keys, self.keys)]
+        if keys.size == 0:
+            return
+        new = np.stack([keys // self.n, keys % self.n], axis=1)
+        springs = [pymunk.DampedSpring(self.bodies[a], self.bodies[b], (0, 0), (0, 0),
+                                       self.rest, self.stiffness, self.damping) for a, b in new]
+        self.space.add(*springs)
+        all_pairs = np.concatenate([self.pairs, new])
+        all_springs = self._springs + springs
+        order = np.argsort(all_pairs[:, 0] * self.n + all_pairs[:, 1], kind="stable")
+        self.pairs = all_pairs[order]
+        self._springs = [all_springs[k] for k in order]
+
+    def remove(self, mask: np.ndarray) -> int:
+        """Unlatch the bonds where `mask` (over `pairs`) is True; returns how many."""
+        gone = np.flatnonzero(mask)
+        if gone.size:
+            self.space.remove(*[self._springs[k] for k in gone])
+            keep = np.flatnonzero(~mask)
+            self.pairs = self.pairs[keep]
+            self._springs = [self._springs[k] for k in keep]
+        return int(gone.size)
+
+    def release(self, modules: np.ndarray, keep_partner: np.ndarray | None = None) -> int:
+        """Unlatch every bond of `modules`, except bonds to their `keep_partner` rows.
+
+        `keep_partner` is (len(modules), k) of partners whose bond stays (-1: none).
+        """
+        if self.pairs.size == 0 or len(modules) == 0:
+            return 0
+        involved = np.zeros(self.n, dtype=bool)
+        involved[modules] = True
+        touches = involved[self.pairs[:, 0]] | involved[self.pairs[:, 1]]
+        if keep_partner is not None:
+            keep_keys = []
+            for col in np.asarray(keep_partner).reshape(len(modules), -1).T:
+                ok = col >= 0
+                lo = np.minimum(modules[ok], col[ok])
+                hi = np.maximum(modules[ok], col[ok])
+                keep_keys.append(lo * self.n + hi)
+            touches &= ~member(self.keys, np.sort(np.concatenate(keep_keys)))
+        return self.remove(touches)
+
+    def loads(self, positions: np.ndarray) -> np.ndarray:
+        """Spring load of every bond, from the centres (positive = stretched)."""
+        d = np.linalg.norm(positions[self.pairs[:, 0]] - positions[self.pairs[:, 1]], axis=1)
+        return self.stiffness * (d - self.rest)
+
+    def break_overloaded(self, positions: np.ndarray) -> int:
+        """Remove bonds whose load exceeds the breaking force; returns how many broke.
+
+        Runs every substep, so it compares squared lengths with the squared length at which the
+        load reaches the breaking force (same answer as `loads`, no square roots)."""
+        if self.pairs.size == 0:
+            return 0
+        gap = positions[self.pairs[:, 0]] - positions[self.pairs[:, 1]]
+        limit = (self.rest + self.break_force / self.stiffness) ** 2
+        over = np.einsum("ij,ij->i", gap, gap) > limit
+        if not over.any():
+            return 0
+        broke = self.remove(over)
+        self.broken += broke
+        return broke

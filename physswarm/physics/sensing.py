@@ -1,0 +1,207 @@
+"""What a disk module senses: the per-face view from contacts, and the light.
+
+Faces are fixed in each body's frame: face k points at body angle + 60k degrees and covers the
+60-degree sector around it. A module within the touch distance (or bonded to it) is seen on the
+face whose sector holds its bearing. Two modules can fall in one sector of a deformed packing;
+the one nearer the face's middle keeps it and the other moves to its second-nearest face if that
+is free (else it is not seen this round, as a real sector sensor would see only one).
+
+A face with no module on it offers a *slot*: the place one diameter from the module that also
+touches the neighbour(s) beside the face: for a face with one occupied side face, the point
+touching the module and that pivot neighbour; for a flanked face (both sides occupied), the
+point touching both flankers. A slot overlapped by another module, a wall or the arena edge
+"does not fit": the face is `blocked`, so the controller never picks it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from physswarm import light as lightlib
+from physswarm.physics.joints import member
+from physswarm.view import FACES, LIGHT_LIT, LIGHT_NONE, LIGHT_SHADOWED, FaceView
+
+SECTOR = np.pi / 3.0
+#: A slot fits if no other module centre is closer than this fraction of a contact distance.
+SLOT_CLEARANCE = 0.9
+
+
+@dataclass(frozen=True)
+class Geometry:
+    """Sizes the sensors work with, in world units."""
+
+    contact: float  # centre distance of touching modules (one diameter)
+    touch: float  # a module this close is seen on a face
+    latch: float  # active modules this close latch together
+    exclusion: float  # "within two faces": a mover blocks module starts this close
+    radius: float
+    walls: np.ndarray  # (k, 4) wall rectangles
+    bounds: tuple[float, float, float, float]  # closed arena (x0, y0, x1, y1)
+
+
+@dataclass(frozen=True)
+class Sensed:
+    """One reading of the whole swarm: the view of every module and what the substrate needs
+    to act on it (slot positions, touching pairs, the two-face neighbourhood)."""
+
+    view: FaceView  # rows = all modules
+    slots: np.ndarray  # (n, 6, 2) world position of each face's slot
+    seen: np.ndarray  # (E, 2) active pairs i < j that see each other (touching or bonded)
+    latchable: np.ndarray  # (L, 2) active pairs within latch distance, i < j
+    near: np.ndarray  # (K, 2) pairs within the exclusion distance, i < j
+
+
+def _wrap(angle: np.ndarray) -> np.ndarray:
+    return (angle + np.pi) % (2 * np.pi) - np.pi
+
+
+def rect_distance(points: np.ndarray, rects: np.ndarray) -> np.ndarray:
+    """(n,) distance from each point to the nearest rectangle (inf if there are none)."""
+    if len(rects) == 0:
+        return np.full(len(points), np.inf)
+    px, py = points[:, 0:1], points[:, 1:2]
+    dx = np.maximum(np.maximum(rects[None, :, 0] - px, 0.0), px - rects[None, :, 2])
+    dy = np.maximum(np.maximum(rects[None, :, 1] - py, 0.0), py - rects[None, :, 3])
+    return np.hypot(dx, dy).min(axis=1)
+
+
+def walled(points: np.ndarray, geo: Geometry) -> np.ndarray:
+    """(n,) True where a module centred at the point would overlap a wall or the arena edge."""
+    x0, y0, x1, y1 = geo.bounds
+    r = geo.radius * SLOT_CLEARANCE
+    outside = ((points[:, 0] < x0 + r) | (points[:, 0] > x1 - r)
+               | (points[:, 1] < y0 + r) | (points[:, 1] > y1 - r))
+    return outside | (rect_distance(points, geo.walls) < r)
+
+
+def far_intersection(a: np.ndarray, b: np.ndarray, away: np.ndarray, c: float) -> np.ndarray:
+    """Point at distance c from both a and b (on the side away from `away`); where a and b are
+    more than 2c apart, the nearest such point: their midpoint."""
+    mid = 0.5 * (a + b)
+    ab = b - a
+    half = 0.5 * np.linalg.norm(ab, axis=-1, keepdims=True)
+    normal = np.stack([-ab[..., 1], ab[..., 0]], axis=-1) / np.maximum(2 * half, 1e-12)
+    height = np.sqrt(np.maximum(c * c - half * half, 0.0))
+    side = np.sign(((mid - away) * normal).sum(axis=-1, keepdims=True))
+    side = np.where(side == 0, 1.0, side)
+    return mid + side * height * normal
+
+
+def sense(positions: np.ndarray, angles: np.ndarray, active: np.ndarray, bonds, geo: Geometry,
+          moving: np.ndarray | None = None) -> Sensed:
+    """The face view of every module from the current body state (`bonds`: a `Bonds`;
+    `moving` modules do not latch until their move ends)."""
+    n = len(positions)
+    tree = cKDTree(positions)
+    near = tree.query_pairs(geo.exclusion, output_type="ndarray").astype(np.int64)
+    near = near[np.lexsort((near[:, 1], near[:, 0]))] if len(near) else np.zeros((0, 2), np.int64)
+    gap = np.linalg.norm(positions[near[:, 0]] - positions[near[:, 1]], axis=1)
+    close = near[gap <= geo.latch]
+    dist = gap[gap <= geo.latch]
+    both_active = active[close[:, 0]] & active[close[:, 1]]
+    bonded = bonds.has(close[:, 0], close[:, 1])
+    touching = dist <= geo.touch
+    seen_mask = both_active & (touching | bonded)
+    contact_mask = seen_mask | touching  # dormant modules are seen as obstacles when touching
+    free = np.ones(n, bool) if moving is None else ~moving
+    latchable = close[both_active & ~bonded & free[close[:, 0]] & free[close[:, 1]]]
+
+    # Directed contacts, each placed on the observer's face that holds its bearing.
+    pairs = close[contact_mask]
+    obs = np.concatenate([pairs[:, 0], pairs[:, 1]])
+    oth = np.concatenate([pairs[:, 1], pairs[:, 0]])
+    rel = positions[oth] - positions[obs]
+    bearing = np.arctan2(rel[:, 1], rel[:, 0]) - angles[obs]
+    face = np.round(bearing / SECTOR).astype(np.int64) % FACES
+    miss = _wrap(bearing - face * SECTOR)
+    on_face = np.full((n, FACES), -1, dtype=np.int64)  # module seen on each face (any state)
+    placed = np.zeros(obs.size, dtype=bool)
+    for attempt in range(2):  # nearest face first, then the second-nearest for the displaced
+        if attempt == 1:
+            face = (face + np.where(miss >= 0, 1, -1)) % FACES
+            miss = SECTOR - np.abs(miss)
+        todo = np.flatnonzero(~placed)
+        todo = todo[on_face[obs[todo], face[todo]] < 0]
+        order = todo[np.lexsort((np.abs(miss[todo]), face[todo], obs[todo]))]
+        cell = obs[order] * FACES + face[order]
+        first = np.r_[True, cell[1:] != cell[:-1]] if cell.size else np.zeros(0, bool)
+        win = order[first]
+        on_face[obs[win], face[win]] = oth[win]
+        placed[win] = True
+
+    is_active_nb = (on_face >= 0) & active[np.maximum(on_face, 0)]
+    neighbour = np.where(is_active_nb, on_face, -1)
+    dormant_there = (on_face >= 0) & ~is_active_nb
+    occupied = neighbour >= 0
+
+    # Slots of the empty faces.
+    face_angle = angles[:, None] + np.arange(FACES)[None, :] * SECTOR
+    face_dir = np.stack([np.cos(face_angle), np.sin(face_angle)], axis=-1)  # (n, 6, 2)
+    own = positions[:, None, :]
+    slots = own + geo.contact * face_dir
+    left, right = np.roll(neighbour, 1, axis=1), np.roll(neighbour, -1, axis=1)  # faces k-1, k+1
+    flanked = (left >= 0) & (right >= 0)
+    pivot = np.where(left >= 0, left, right)
+    single = (pivot >= 0) & ~flanked
+    p_pos = positions[np.maximum(pivot, 0)]
+    # touching the module and its pivot: the intersection on the face's side
+    around = far_intersection(np.broadcast_to(own, p_pos.shape), p_pos,
+                               own - 2 * geo.contact * face_dir, geo.contact)
+    slots = np.where(single[..., None], around, slots)
+    beside = far_intersection(positions[np.maximum(left, 0)], positions[np.maximum(right, 0)],
+                               np.broadcast_to(own, p_pos.shape), geo.contact)
+    slots = np.where(flanked[..., None], beside, slots)
+
+    flat = slots.reshape(-1, 2)
+    wall = walled(flat, geo).reshape(n, FACES)
+    hit, _ = tree.query(flat, k=1, distance_upper_bound=geo.contact * SLOT_CLEARANCE)
+    crowded = np.isfinite(hit).reshape(n, FACES)
+    blocked = ~occupied & (dormant_there | wall | crowded)
+
+    seen = close[seen_mask]
+    seen_keys = seen[:, 0] * n + seen[:, 1]
+    a, b = neighbour, np.roll(neighbour, -1, axis=1)
+    lo, hi = np.minimum(a, b), np.maximum(a, b)
+    linked = (a >= 0) & (b >= 0) & member(lo * n + hi, seen_keys)  # seen is sorted
+    # the lattice's scan order: rows bottom to top, left to right within a row
+    rank = np.empty(n, dtype=np.int64)
+    row = np.round(positions[:, 1] / (geo.contact * np.sqrt(3) / 2))
+    rank[np.lexsort((positions[:, 0], row))] = np.arange(n)
+    view = FaceView(rows=np.arange(n), neighbour=neighbour, blocked=blocked, wall=wall & ~occupied,
+                    linked=linked, light_dir=np.zeros((n, 2)), light=np.zeros(n, np.int8),
+                    scan_rank=rank)
+    return Sensed(view=view, slots=slots, seen=seen, latchable=latchable, near=near)
+
+
+def sense_light(source, positions: np.ndarray, angles: np.ndarray, rows: np.ndarray,
+                geo: Geometry) -> tuple[np.ndarray, np.ndarray]:
+    """Light direction in each body's frame and the exposure code, for modules `rows`.
+
+    Lit unless the segment from the source to the centre passes within a radius of another
+    module's centre (module shadow) or crosses a wall (wall shadow), as in `physswarm.light`.
+    """
+    n = len(positions)
+    direction, code = np.zeros((n, 2)), np.full(n, LIGHT_NONE, dtype=np.int8)
+    if source is None or rows.size == 0:
+        return direction, code
+    world = lightlib.directions(source, positions[rows])
+    c, s = np.cos(-angles[rows]), np.sin(-angles[rows])
+    direction[rows] = np.stack([c * world[:, 0] - s * world[:, 1],
+                                s * world[:, 0] + c * world[:, 1]], axis=1)
+    module_shadow = lightlib.shadowed_by_points(source, positions[rows], positions, geo.radius,
+                                                exclude=rows)
+    wall_shadow = lightlib.shadowed_by_rects(source, positions[rows], geo.walls)
+    code[rows] = np.where(wall_shadow, LIGHT_NONE,
+                          np.where(module_shadow, LIGHT_SHADOWED, LIGHT_LIT))
+    return direction, code
+
+
+def subview(view: FaceView, rows: np.ndarray) -> FaceView:
+    """The rows `rows` of a whole-swarm view (rows are module indices)."""
+    return FaceView(rows=view.rows[rows], neighbour=view.neighbour[rows],
+                    blocked=view.blocked[rows], wall=view.wall[rows], linked=view.linked[rows],
+                    light_dir=view.light_dir[rows], light=view.light[rows],
+                    scan_rank=view.scan_rank[rows])

@@ -1,0 +1,292 @@
+"""The continuous substrate: one control step of the Turing controller on Pymunk disks.
+
+A control step follows the lattice's order (`physswarm.lattice`): dormant random walk, light,
+token exchange, revival, moves, dormancy. Moves run in `move_rounds` rounds of
+``substeps / move_rounds`` Pymunk substeps. At the start of a round every module that has not
+yet had its chance this step competes for one: in repeated passes, a module decides when its
+fresh random draw is the lowest among the still-undecided modules within two faces (the
+exclusion distance) and none within two faces is moving. A module that decides to stay is done
+at once; a mover blocks its two-face neighbourhood until it arrives, and every move (with its
+drive back, if abandoned) ends with its round. Decisions are taken on the view as it was at the
+start of the round, which no module moving at the time can have changed. No module IDs enter
+any decision: contention is settled by the draws alone.
+
+Measured finding: on disks the world's guard should be ``guard = "every"`` (the link-aware
+guard at every neighbour count). With the program's guard (2-3 neighbours only) a module with
+one or four-plus neighbours may leave a spot that only it held together; the lattice forgives
+this because its cells re-touch at once, disks do not, and the group splits.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from physswarm.hexgrid import HexGrid
+from physswarm.lattice import start_cells
+from physswarm.physics.joints import Bonds
+from physswarm.physics.motion import Drive, Moves, walk_forces
+from physswarm.physics.sensing import Geometry, Sensed, sense, sense_light, subview
+from physswarm.physics.space import Bodies, arena_bounds, build_space
+from physswarm.snapshot import Scene, Snapshot
+from physswarm.view import FACES
+from physswarm.world import World
+
+#: "Within two faces", in contact distances: on the hex packing exactly the 18 cells at hex
+#: distance 1 or 2 (centre distances 1, 1.73, 2; the next ring starts at 2.65).
+EXCLUSION = 2.5
+#: A module touching the light source's cell or its neighbours' (centre within ~1.05).
+REACH_RADIUS = 1.05
+
+
+@dataclass(frozen=True)
+class PhysicsParams:
+    """The physics world keys (see `physswarm.world.SCHEMA`)."""
+
+    radius: float
+    damping: float
+    thrust: float
+    dt: float
+    substeps: int
+    move_rounds: int
+    move_timeout: int
+    iterations: int
+    stiffness: float
+    bond_damping: float
+    break_force: float
+    latch: float
+    touch: float
+
+    @classmethod
+    def from_world(cls, p: dict) -> "PhysicsParams":
+        return cls(radius=p["module_radius"], damping=p["damping"], thrust=p["thrust"],
+                   dt=p["dt"], substeps=p["substeps"], move_rounds=p["move_rounds"],
+                   move_timeout=p["move_timeout"], iterations=p["solver_iterations"],
+                   stiffness=p["bond_stiffness"], bond_damping=p["bond_damping"],
+                   break_force=p["break_force"], latch=p["latch_distance"],
+                   touch=p["touch_distance"])
+
+
+def start_layout(world: World, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+    """(positions, active) of the initial modules: the lattice's start cells, with the same
+    random draws (`physswarm.lattice.start_cells`), so both substrates start alike."""
+    grid = HexGrid(world.width, world.height)
+    _, cells, n_active = start_cells(world, grid, rng)
+    return grid.centres(cells), np.arange(cells.size) < n_active
+
+
+class PhysicsSubstrate:
+    """Disk modules, magnetic bonds and walls of one world; `step` runs one control step."""
+
+    name = "physics"
+
+    def __init__(self, world: World, controller, rng: np.random.Generator,
+                 layout: tuple[np.ndarray, np.ndarray] | None = None):
+        """`layout` = (positions, active) replaces the world's start (tests place modules)."""
+        self.world, self.controller = world, controller
+        self.params = prm = PhysicsParams.from_world(world.params)
+        positions, active = start_layout(world, rng) if layout is None else layout
+        positions = np.asarray(positions, float)
+        contact = 2.0 * prm.radius
+        walls = world.wall_rects()
+        self.geo = Geometry(contact=contact, touch=prm.touch * contact, latch=prm.latch * contact,
+                            exclusion=EXCLUSION * contact, radius=prm.radius, walls=walls,
+                            bounds=arena_bounds(world.extent, prm.radius))
+        self.space, bodies = build_space(positions, prm.radius, walls, self.geo.bounds,
+                                         prm.damping, prm.iterations)
+        self.bodies = Bodies(self.space, bodies)
+        self.bonds = Bonds(self.space, bodies, prm.stiffness, prm.bond_damping, prm.break_force,
+                           rest=contact)
+        n = len(positions)
+        self.active = np.asarray(active, bool).copy()
+        self.moves = Moves(n, Drive(prm.thrust, contact), prm.move_timeout)
+        self.potential = np.zeros(n)
+        self.light_dir = np.zeros((n, 2))
+        self.light_code = np.zeros(n, dtype=np.int8)
+        self.walk_target = np.full((n, 2), np.nan)  # dormant walk goal this step (nan: none)
+        self._walkers = np.zeros(0, dtype=np.int64)  # modules with a walk goal
+        self.moved = 0
+        self.measure_overlap = False  # set True to track the deepest overlap at any substep
+        self.peak_overlap = 0.0
+        self.source = world.cell_centre(*world.light_source) if world.light else None
+        self.scene = Scene(size=world.extent, walls=walls,
+                           light=None if self.source is None else tuple(self.source),
+                           reach_radius=REACH_RADIUS * contact, radius=prm.radius)
+        self._sense()
+        self.bonds.add(self.sensed.latchable)
+        self._sense()
+
+    @property
+    def n_modules(self) -> int:
+        return self.active.size
+
+    # --- sensing ------------------------------------------------------------------------------
+
+    def _sense(self) -> Sensed:
+        self.positions, self.velocities, self.angles = self.bodies.state()
+        self.sensed = sense(self.positions, self.angles, self.active, self.bonds, self.geo,
+                            self.moves.moving)
+        return self.sensed
+
+    def view(self, rows: np.ndarray):
+        """The current face view of modules `rows` (with the light as last sensed)."""
+        view = replace(self.sensed.view, light_dir=self.light_dir, light=self.light_code)
+        return subview(view, np.asarray(rows))
+
+    # --- one control step ---------------------------------------------------------------------
+
+    def step(self, rng: np.random.Generator) -> None:
+        ctl, prm = self.controller, self.params
+        dormant = np.flatnonzero(~self.active)
+        self.walk_target[:] = np.nan
+        if dormant.size:
+            picks = ctl.draw_uniform(rng, self.n_modules)
+            faces = ctl.dormant_steps(self.view(dormant), picks[dormant])
+            walks = faces >= 0
+            self.walk_target[dormant[walks]] = self.sensed.slots[dormant[walks], faces[walks]]
+        self.light_dir, self.light_code = sense_light(self.source, self.positions, self.angles,
+                                                      np.flatnonzero(self.active), self.geo)
+        active = np.flatnonzero(self.active)
+        self.potential = ctl.potentials(self.view(active), self.n_modules, rng)
+        if dormant.size:
+            revived = dormant[ctl.revives(self.view(dormant))]
+            self.active[revived] = True  # potential 0 until the next exchange: it stays put
+            self.walk_target[revived] = np.nan
+        self._walkers = np.flatnonzero(~np.isnan(self.walk_target[:, 0]))
+        noise = ctl.draw_move_noise(rng, self.n_modules)
+        waiting = self.active & ~self.moves.moving  # who still has this step's chance to move
+        self.moved = 0
+        per_round = prm.substeps // prm.move_rounds
+        for round_ in range(prm.move_rounds):
+            if round_:
+                self._sense()
+            self.bonds.add(self.sensed.latchable)
+            self.moved += self._start_moves(waiting, noise, rng)
+            for _ in range(per_round):
+                self._substep()
+            # Every move ends with its round: a return still under way stops where it is, so
+            # a control step ends with no module driving into another.
+            self._settle(np.flatnonzero(self.moves.moving), self.bodies.state()[0])
+        active = np.flatnonzero(self.active)
+        sleepers = active[ctl.goes_dormant(self.potential[active], rng)]
+        self.active[sleepers] = False
+        self.potential[sleepers] = 0.0
+        self.bonds.release(sleepers)
+        self.moves.stop(sleepers)
+        self._sense()
+
+    def _start_moves(self, waiting: np.ndarray, noise: np.ndarray, rng: np.random.Generator
+                     ) -> int:
+        """Let waiting modules decide, locally one at a time; start the moves. Returns count."""
+        near = self.sensed.near
+        # directed two-face pairs, grouped by their first module (for reduceat)
+        a, b = np.concatenate([near[:, 0], near[:, 1]]), np.concatenate([near[:, 1], near[:, 0]])
+        order = np.argsort(a, kind="stable")
+        a, b = a[order], b[order]
+        owners, first = np.unique(a, return_index=True)
+        free = np.ones(self.n_modules, dtype=bool)
+        free[a[self.moves.moving[b]]] = False
+        free &= ~self.moves.moving
+        draw = rng.random(self.n_modules)
+        eligible = waiting & free
+        view = self.view(np.arange(self.n_modules))
+        started = 0
+        while eligible.any():
+            rival = np.full(self.n_modules, np.inf)  # lowest draw of an eligible module near
+            if a.size:
+                rival[owners] = np.minimum.reduceat(np.where(eligible[b], draw[b], np.inf), first)
+            rows = np.flatnonzero(eligible & (draw < rival))
+            faces = self.controller.moves(subview(view, rows), self.potential, noise[rows])
+            waiting[rows] = eligible[rows] = False
+            go = faces >= 0
+            movers, faces = rows[go], faces[go]
+            if movers.size:
+                self._begin(movers, faces)
+                is_mover = np.zeros(self.n_modules, dtype=bool)
+                is_mover[movers] = True
+                eligible[a[is_mover[b]]] = False
+                started += movers.size
+        return started
+
+    def _begin(self, movers: np.ndarray, faces: np.ndarray) -> None:
+        """Turn chosen faces into moves: keep the pivot (and flanker) bonds, release the rest."""
+        nb = self.sensed.view.neighbour[movers]
+        left = nb[np.arange(movers.size), (faces - 1) % FACES]
+        right = nb[np.arange(movers.size), (faces + 1) % FACES]
+        pivot = np.where(left >= 0, left, right)
+        flank = np.where((left >= 0) & (right >= 0), right, -1)
+        keep = np.stack([pivot, flank], axis=1)
+        self.bonds.add(np.concatenate([np.stack([movers, pivot], 1),
+                                       np.stack([movers, flank], 1)[flank >= 0]]))
+        self.bonds.release(movers, keep_partner=keep)
+        self.moves.start(movers, pivot, flank, self.sensed.slots[movers, faces], self.positions)
+
+    def command_move(self, module: int, face: int) -> bool:
+        """Start a move of `module` through `face` as if its controller chose it, if the face is
+        a candidate (empty, beside an occupied face); returns whether it started."""
+        view = self.sensed.view
+        beside = view.occupied[module, [(face - 1) % FACES, (face + 1) % FACES]].any()
+        if not (view.empty[module, face] and beside) or self.moves.moving[module]:
+            return False
+        self._begin(np.array([module]), np.array([face]))
+        return True
+
+    def run_substeps(self, count: int) -> None:
+        """Advance the physics by `count` substeps with no new decisions (tests, benchmarks)."""
+        for _ in range(count):
+            self._substep()
+        self._sense()
+
+    def _substep(self) -> None:
+        pos, vel, _ = self.bodies.state()
+        self._settle(self.moves.arrivals(pos, vel), pos)
+        force = np.zeros_like(pos)
+        movers, thrust = self.moves.forces(pos, vel)
+        force[movers] = thrust
+        walkers = self._walkers
+        if walkers.size:
+            force[walkers] = walk_forces(self.moves.drive, self.walk_target[walkers],
+                                         pos[walkers], vel[walkers])
+        self.bonds.break_overloaded(pos)
+        self.bodies.set_forces(force)
+        self.space.step(self.params.dt)
+        if self.measure_overlap:
+            self.peak_overlap = max(self.peak_overlap, self._overlap(self.bodies.state()[0]))
+
+    def _settle(self, modules: np.ndarray, pos: np.ndarray) -> None:
+        """End the moves of `modules` and latch them to every active, still module within
+        latch distance (arrived movers latch on arrival)."""
+        if modules.size == 0:
+            return
+        self.moves.stop(modules)
+        d = np.linalg.norm(pos[modules, None, :] - pos[None, :, :], axis=2)
+        partner = self.active[None, :] & ~self.moves.moving[None, :] & (d <= self.geo.latch)
+        partner[np.arange(modules.size), modules] = False
+        i, j = np.nonzero(partner & self.active[modules, None])
+        self.bonds.add(np.stack([modules[i], j], axis=1))
+
+    def _overlap(self, pos: np.ndarray) -> float:
+        """Deepest overlap of two modules, in diameters."""
+        pairs = cKDTree(pos).query_pairs(self.geo.contact, output_type="ndarray")
+        if len(pairs) == 0:
+            return 0.0
+        d = np.linalg.norm(pos[pairs[:, 0]] - pos[pairs[:, 1]], axis=1)
+        return float((self.geo.contact - d).max() / self.geo.contact)
+
+    # --- what the outside world sees ----------------------------------------------------------
+
+    def contacts(self) -> np.ndarray:
+        """(E, 2) active pairs that are bonded or touching."""
+        return self.sensed.seen
+
+    def snapshot(self, step: int) -> Snapshot:
+        """Module state at the end of control step `step`; `moved` counts moves *started*."""
+        return Snapshot(step=step, positions=self.positions.copy(), angles=self.angles.copy(),
+                        active=self.active.copy(), potential=self.potential.copy(),
+                        light=self.light_code.copy(), contacts=self.contacts(), moved=self.moved,
+                        extra={"overlap": self._overlap(self.positions),
+                               "moves_completed": self.moves.completed,
+                               "moves_abandoned": self.moves.abandoned,
+                               "bonds_broken": self.bonds.broken})

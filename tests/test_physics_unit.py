@@ -1,0 +1,199 @@
+"""The physics substrate's pieces: start layout, world keys, face view, single and flanked
+moves, move exclusion, determinism across processes."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from physswarm import world as worlds
+from physswarm.controllers.turing import TuringController, TuringParams
+from physswarm.lattice import LatticeSubstrate
+from physswarm.physics import PhysicsSubstrate
+from physswarm.physics.substrate import EXCLUSION
+from physswarm.view import FACES
+
+SEEDS = [0, 1, 2, 3, 4]
+
+
+def _controller(world):
+    return TuringController(TuringParams.from_world(world.params))
+
+
+def _placed(positions, world=None, active=None):
+    """A substrate holding modules at `positions` (all active unless told)."""
+    world = world or worlds.load("aggregate")
+    positions = np.asarray(positions, float)
+    active = np.ones(len(positions), bool) if active is None else np.asarray(active)
+    return PhysicsSubstrate(world, _controller(world), np.random.default_rng(0),
+                            layout=(positions, active))
+
+
+def _unit(angle):
+    return np.array([np.cos(angle), np.sin(angle)])
+
+
+@pytest.mark.parametrize("name,sets", [("light", []), ("growth", []), ("wall_gap3", ["q=0.05"])])
+def test_start_matches_the_lattice(name, sets):
+    world = worlds.load(name, sets)
+    lat = LatticeSubstrate(world, _controller(world), np.random.default_rng(7)).snapshot(0)
+    phy = PhysicsSubstrate(world, _controller(world), np.random.default_rng(7)).snapshot(0)
+    np.testing.assert_array_equal(lat.positions, phy.positions)
+    np.testing.assert_array_equal(lat.active, phy.active)
+    assert len(phy.contacts) == len(lat.contacts)  # hex packing: every lattice contact touches
+
+
+@pytest.mark.parametrize("override", ["module_radius=0.7", "substeps=61", "move_timeout=40",
+                                      "thrust=-1", "latch_distance=1.0", "break_force=0",
+                                      "break_force=50"])  # 50 < load of a bond latched at 1.3
+def test_physics_keys_are_validated(override):
+    with pytest.raises(worlds.WorldError):
+        worlds.load("light", [override])
+
+
+def test_view_faces_follow_bearings_in_the_body_frame():
+    hexagon = [[10, 10]] + [list(np.array([10, 10]) + _unit(k * np.pi / 3)) for k in range(6)]
+    sub = _placed(hexagon)
+    view = sub.view(np.arange(7))
+    np.testing.assert_array_equal(view.neighbour[0], np.arange(1, 7))
+    assert view.linked[0].all() and not view.blocked[0].any()
+    # turn the centre module's body: the same neighbours now sit one face lower
+    sub.bonds.bodies[0].angle = np.pi / 3
+    sub.run_substeps(0)
+    np.testing.assert_array_equal(sub.view(np.arange(1)).neighbour[0], np.roll(np.arange(1, 7), -1))
+
+
+def test_neighbours_that_do_not_touch_are_not_linked():
+    # faces 0 and 1 hold modules 1.35 diameters apart (beyond latching): adjacent faces that
+    # are not one contiguous run
+    sub = _placed([[10, 10], [11, 10], list(np.array([10, 10]) + _unit(np.radians(85)))])
+    view = sub.view(np.arange(1))
+    assert view.neighbour[0, 0] == 1 and view.neighbour[0, 1] == 2
+    assert not view.linked[0, 0]
+
+
+def _trio(rng):
+    """A mover beside a touching pair, in a random orientation and place."""
+    turn, origin = rng.uniform(0, 2 * np.pi), rng.uniform(20, 60, size=2)
+    pair = [origin, origin + _unit(turn)]
+    mover = origin + _unit(turn + np.pi / 3)
+    return np.array(pair + [mover]), turn
+
+
+@pytest.mark.parametrize("seed", SEEDS)
+def test_single_move_arrives_touches_its_pivot_and_latches(seed):
+    rng = np.random.default_rng(seed)
+    positions, _ = _trio(rng)
+    sub = _placed(positions)
+    view = sub.view(np.arange(3))
+    candidates = [f for f in range(FACES) if view.empty[2, f]
+                  and (view.occupied[2, (f - 1) % 6] or view.occupied[2, (f + 1) % 6])]
+    face = candidates[rng.integers(len(candidates))]
+    slot = sub.sensed.slots[2, face].copy()
+    pivot = view.neighbour[2, (face - 1) % 6]
+    pivot = pivot if pivot >= 0 else view.neighbour[2, (face + 1) % 6]
+    assert sub.command_move(2, face)
+    sub.run_substeps(sub.params.move_timeout)
+    assert not sub.moves.moving[2] and sub.moves.completed == 1
+    pos = sub.positions
+    moved = np.linalg.norm(pos[2] - pos[pivot])
+    assert abs(moved - 1.0) < 0.05  # touching its pivot
+    assert np.linalg.norm(pos[2] - slot) < 0.2  # where the slot was (the pair may drift a bit)
+    assert sub.bonds.has(np.array([2]), np.array([pivot]))[0]
+    assert np.linalg.norm(positions[2] - pos[2]) > 0.8  # it really went
+
+
+@pytest.mark.parametrize("seed", SEEDS)
+def test_no_move_into_an_occupied_or_walled_slot(seed):
+    rng = np.random.default_rng(seed)
+    positions, turn = _trio(rng)
+    # a fourth module fills the slot on the far side of the pair
+    filled = np.vstack([positions, positions[1] + _unit(turn + np.pi / 3)])
+    sub = _placed(filled)
+    view = sub.view(np.arange(4))
+    occupied_face = next(f for f in range(FACES) if view.neighbour[2, f] == 3)
+    assert not sub.command_move(2, occupied_face)
+    # a wall where the slot would be: the face is blocked, the module stays
+    world = worlds.load("aggregate", ["wall=true", "wall_x=[39, 43]"])
+    x_wall = world.wall_rects()[0, 0]
+    pair = np.array([[x_wall - 1.5, 20.0], [x_wall - 1.5, 21.0]])
+    mover = pair[0] + _unit(np.radians(30 + 180 * rng.integers(2)))  # west or east of the pair
+    sub = _placed(np.vstack([pair, mover]), world=world)
+    view = sub.view(np.arange(3))
+    start = sub.positions[2].copy()
+    for face in range(FACES):
+        slot = sub.sensed.slots[2, face]
+        if view.occupied[2, face] or slot[0] + 0.5 * 0.9 < x_wall:
+            continue
+        assert view.blocked[2, face] and view.wall[2, face]
+        assert not sub.command_move(2, face)
+    sub.run_substeps(sub.params.move_timeout)
+    assert np.linalg.norm(sub.positions[2] - start) < 0.05
+
+
+@pytest.mark.parametrize("seed", SEEDS)
+@pytest.mark.parametrize("backed", [False, True])
+def test_flanked_move_squeezes_through_without_splitting_the_trio(seed, backed):
+    """Both faces beside the target are occupied: the mover passes between its flankers."""
+    rng = np.random.default_rng(seed)
+    turn, origin = rng.uniform(0, 2 * np.pi), rng.uniform(20, 60, size=2)
+    flank_a, flank_b = origin + _unit(turn - np.pi / 3), origin + _unit(turn + np.pi / 3)
+    modules = [origin, flank_a, flank_b]
+    if backed:  # each flanker held by a further neighbour on its outer side
+        modules += [flank_a + _unit(turn - np.pi / 3), flank_b + _unit(turn + np.pi / 3)]
+    sub = _placed(modules)
+    view = sub.view(np.arange(1))
+    face = next(f for f in range(FACES) if view.empty[0, f] and view.occupied[0, (f - 1) % 6]
+                and view.occupied[0, (f + 1) % 6])
+    slot = sub.sensed.slots[0, face].copy()
+    np.testing.assert_allclose(slot, origin + _unit(turn), atol=1e-9)  # touches both flankers
+    assert sub.command_move(0, face)
+    sub.run_substeps(sub.params.move_timeout)
+    assert not sub.moves.moving[0] and sub.moves.completed == 1 and sub.moves.abandoned == 0
+    pos = sub.positions
+    assert np.linalg.norm(pos[0] - slot) < 0.25
+    assert sub.bonds.has(np.array([0, 0]), np.array([1, 2])).all()
+    assert np.all(np.abs(np.linalg.norm(pos[[1, 2]] - pos[0], axis=1) - 1.0) < 0.05)
+    if backed:
+        assert sub.bonds.has(np.array([1, 2]), np.array([3, 4])).all()
+    assert sub.bonds.broken == 0
+
+
+def test_movers_start_two_faces_apart():
+    world = worlds.load("light")
+    rng = np.random.default_rng(5)
+    sub = PhysicsSubstrate(world, _controller(world), rng)
+    seen = []
+    begin = sub._begin
+
+    def recording(movers, faces):
+        pos = sub.positions
+        busy = np.flatnonzero(sub.moves.moving)
+        seen.append((pos[movers], pos[busy]))
+        begin(movers, faces)
+
+    sub._begin = recording
+    for _ in range(30):
+        sub.step(rng)
+    starts = sum(len(m) for m, _ in seen)
+    assert starts > 100  # enough moves to mean something
+    for movers, busy in seen:
+        others = np.vstack([movers, busy])
+        d = np.linalg.norm(movers[:, None] - others[None], axis=2)
+        d[np.arange(len(movers)), np.arange(len(movers))] = np.inf
+        assert d.min() >= EXCLUSION * 1.0 - 1e-9
+
+
+def test_two_processes_give_identical_outputs(tmp_path):
+    outputs = []
+    for k in range(2):
+        out = tmp_path / f"run{k}"
+        subprocess.run([sys.executable, "-m", "physswarm.cli", "run", "light", "--substrate",
+                        "physics", "--steps", "30", "--seed", "3", "--out", str(out), "--quiet"],
+                       check=True, capture_output=True)
+        outputs.append(((out / "summary.json").read_bytes(), (out / "metrics.csv").read_bytes()))
+    assert outputs[0] == outputs[1]
+    assert b"physics" in outputs[0][0]
