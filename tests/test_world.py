@@ -1,5 +1,7 @@
 """World files: every bundled world loads; every bad key is one clear error."""
 
+from pathlib import Path
+
 import pytest
 
 from physswarm import world as worlds
@@ -70,3 +72,9 @@ def test_wall_geometry_matches_the_paper():
     assert above - below == pytest.approx(3.0)
     assert worlds.load("wall_gap5").opening_rows == (48, 52)
     assert worlds.load("wall_gap3").opening_rows == (49, 51)
+
+
+def test_readme_documents_every_world_key():
+    readme = (Path(__file__).parent.parent / "README.md").read_text()
+    missing = [key for key in worlds.SCHEMA if f"`{key}`" not in readme]
+    assert not missing, f"README.md does not document world keys {missing}"
