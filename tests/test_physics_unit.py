@@ -193,7 +193,7 @@ def test_two_processes_give_identical_outputs(tmp_path):
         out = tmp_path / f"run{k}"
         subprocess.run([sys.executable, "-m", "physswarm.cli", "run", "light", "--substrate",
                         "physics", "--steps", "30", "--seed", "3", "--out", str(out), "--quiet"],
-                       check=True, capture_output=True)
+                       check=True, capture_output=True, cwd=tmp_path)
         outputs.append(((out / "summary.json").read_bytes(), (out / "metrics.csv").read_bytes()))
     assert outputs[0] == outputs[1]
     assert b"physics" in outputs[0][0]
