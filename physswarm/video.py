@@ -125,8 +125,9 @@ class VideoWriter:
                "-f", "rawvideo", "-pix_fmt", "rgb24", "-s", f"{width}x{height}", "-r", f"{self.fps:g}",
                "-i", "-", "-an",
                # ultrafast: encoding must cost less than the (fast) simulation; the flat figure
-               # frames still come out at a few KB each.
-               "-c:v", "libx264", "-preset", "ultrafast", "-crf", "20", "-pix_fmt", "yuv420p",
+               # frames still come out at a few KB each. zerolatency: no frame lookahead, so
+               # ffmpeg takes each frame off the pipe at once (~0.1x less video cost, measured).
+               "-c:v", "libx264", "-preset", "ultrafast", "-tune", "zerolatency", "-crf", "20", "-pix_fmt", "yuv420p",
                "-movflags", "+faststart", str(self._part)]
         self._log = tempfile.TemporaryFile()
         # A session of its own: Ctrl-C in the terminal reaches Python only, which then closes
