@@ -1,8 +1,12 @@
-"""Batch runs: one world over a grid of key values and several seeds, one summary row each.
+"""Batch runs: one world over a grid of key values, substrates and seeds, one summary row each.
 
     physswarm sweep replication --grid w=0.3,0.35,0.4 --seeds 0-4 --steps 1500 --out sweep.csv
+    physswarm sweep light --grid p=0,8 --substrate lattice,physics --seeds 1-5 --out both.csv
 
-Rows are written as they finish, so an interrupted sweep keeps the runs it completed.
+Rows are written as they finish, so an interrupted sweep keeps the runs it completed. At the
+end a table gives, per grid point and substrate, the medians and means over the seeds, and the
+physics-to-lattice ratio of median steps to the light where both ran: the two substrates side
+by side on the same seeds.
 """
 
 from __future__ import annotations
@@ -12,8 +16,10 @@ import itertools
 import sys
 from pathlib import Path
 
+import numpy as np
+
 from physswarm import world as worlds
-from physswarm.run import run
+from physswarm.run import SUBSTRATES, run
 
 #: Summary fields written for each run, after the grid keys and the seed.
 FIELDS = ("steps_run", "steps_to_light", "modules_initial", "active_final", "dormant_final",
@@ -47,9 +53,18 @@ def parse_seeds(text: str) -> list[int]:
     return seeds
 
 
+def parse_substrates(text: str) -> list[str]:
+    """``lattice,physics`` -> ["lattice", "physics"]."""
+    names = [name.strip() for name in text.split(",")]
+    for name in names:
+        if name not in SUBSTRATES:
+            raise worlds.WorldError(f"--substrate '{name}' is not one of {', '.join(SUBSTRATES)}")
+    return names
+
+
 def sweep(world_name: str, grid: dict[str, list], seeds: list[int], out: Path,
-          substrate: str = "lattice", steps: int | None = None, overrides=(), echo=True) -> list[dict]:
-    """Run every grid point for every seed; append one CSV row per run to `out`."""
+          substrates=("lattice",), steps: int | None = None, overrides=(), echo=True) -> list[dict]:
+    """Run every grid point on every substrate for every seed; one CSV row per run to `out`."""
     keys = list(grid)
     points = list(itertools.product(*grid.values()))
     # Validate every combination before the first run, so bad input writes nothing.
@@ -58,21 +73,53 @@ def sweep(world_name: str, grid: dict[str, list], seeds: list[int], out: Path,
     rows = []
     out.parent.mkdir(parents=True, exist_ok=True)
     with open(out, "w", newline="") as fh:
-        writer = csv.DictWriter(fh, fieldnames=[*keys, "seed", *FIELDS])
+        writer = csv.DictWriter(fh, fieldnames=[*keys, "substrate", "seed", *FIELDS])
         writer.writeheader()
         for point, world in zip(points, plans):
-            for seed in seeds:
+            for substrate, seed in itertools.product(substrates, seeds):
                 summary = run(world, substrate=substrate, seed=seed, steps=steps,
                               progress=False).summary
-                row = {**dict(zip(keys, point)), "seed": seed, **{f: summary[f] for f in FIELDS}}
+                row = {**dict(zip(keys, point)), "substrate": substrate, "seed": seed,
+                       **{f: summary[f] for f in FIELDS}}
                 writer.writerow(row)
                 fh.flush()
                 rows.append(row)
                 if echo:
-                    print(", ".join(f"{k}={row[k]}" for k in [*keys, "seed", "active_final",
-                                                              "groups_final", "large_groups_final",
+                    print(", ".join(f"{k}={row[k]}" for k in [*keys, "substrate", "seed",
+                                                              "active_final", "groups_final",
+                                                              "large_groups_final",
                                                               "steps_to_light"]), file=sys.stderr)
     return rows
+
+
+def table(rows: list[dict], keys: list[str]) -> str:
+    """Per grid point and substrate: runs that reached the light, median steps to it, means of
+    shape index, moves per step and large groups; and the physics / lattice step ratio."""
+    lines = [f"{'point':24s} {'substrate':9s} {'light':>6s} {'median steps':>12s} "
+             f"{'shape':>6s} {'moves/step':>10s} {'groups>3':>8s}"]
+    medians = {}
+    for point, group in itertools.groupby(rows, key=lambda r: tuple(r[k] for k in keys)):
+        label = ", ".join(f"{k}={v}" for k, v in zip(keys, point))
+        for substrate, runs in itertools.groupby(list(group), key=lambda r: r["substrate"]):
+            runs = list(runs)
+            reached = [r["steps_to_light"] for r in runs if r["steps_to_light"] is not None]
+            median = float(np.median(reached)) if reached else None
+            medians[point, substrate] = median
+            lines.append(
+                f"{label:24s} {substrate:9s} {len(reached):>2d}/{len(runs):<3d} "
+                f"{'-' if median is None else f'{median:.0f}':>12s} "
+                f"{_mean(runs, 'shape_index_mean'):6.3f} {_mean(runs, 'moves_per_step'):10.1f} "
+                f"{_mean(runs, 'large_groups_final'):8.1f}")
+        lattice, physics = medians.get((point, "lattice")), medians.get((point, "physics"))
+        if lattice and physics:
+            lines.append(f"{label:24s} physics / lattice median steps to the light: "
+                         f"{physics / lattice:.2f}")
+    return "\n".join(lines)
+
+
+def _mean(runs: list[dict], field: str) -> float:
+    values = [r[field] for r in runs if r[field] is not None]
+    return float(np.mean(values)) if values else float("nan")
 
 
 def _toml(value) -> str:

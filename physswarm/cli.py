@@ -70,7 +70,8 @@ def build_parser() -> argparse.ArgumentParser:
     p_sweep.add_argument("--grid", action="append", required=True, metavar="KEY=V1,V2,...",
                          help="values of one world key to try (repeat for a product grid)")
     p_sweep.add_argument("--seeds", default="0-4", help="seed range 0-4 or list 1,5,9 (default 0-4)")
-    p_sweep.add_argument("--substrate", choices=SUBSTRATES, default=DEFAULT_SUBSTRATE)
+    p_sweep.add_argument("--substrate", default=DEFAULT_SUBSTRATE, metavar="NAME[,NAME]",
+                         help="substrate(s) to run, e.g. lattice,physics to compare them")
     p_sweep.add_argument("--steps", type=_positive_int)
     p_sweep.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE")
     p_sweep.add_argument("--out", type=Path, required=True, help="CSV file, one row per run")
@@ -116,8 +117,10 @@ def cmd_sweep(args) -> int:
 
     grid = batch.parse_grid(args.grid)
     seeds = batch.parse_seeds(args.seeds)
-    batch.sweep(args.world, grid, seeds, args.out, substrate=args.substrate, steps=args.steps,
-                overrides=args.overrides)
+    substrates = batch.parse_substrates(args.substrate)
+    rows = batch.sweep(args.world, grid, seeds, args.out, substrates=substrates, steps=args.steps,
+                       overrides=args.overrides)
+    print(batch.table(rows, list(grid)))
     print(f"wrote {args.out}")
     return 0
 

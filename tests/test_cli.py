@@ -52,14 +52,32 @@ def test_bad_input_is_one_line_exit_2_nothing_written(tmp_path, args, names):
     assert not out.exists()
 
 
-def test_sweep_writes_one_row_per_run(tmp_path):
+def test_sweep_writes_one_row_per_run(tmp_path, capsys):
     out = tmp_path / "sweep.csv"
     assert cli.main(["sweep", "aggregate", "--grid", "p=0,8", "--seeds", "0-1", "--steps", "5",
-                     "--out", str(out)]) == 0
+                     "--substrate", "lattice", "--out", str(out)]) == 0
     with open(out) as fh:
         rows = list(csv.DictReader(fh))
     assert [(r["p"], r["seed"]) for r in rows] == [("0", "0"), ("0", "1"), ("8", "0"), ("8", "1")]
-    assert all(r["steps_run"] == "5" for r in rows)
+    assert all(r["steps_run"] == "5" and r["substrate"] == "lattice" for r in rows)
+
+
+def test_sweep_sets_the_substrates_side_by_side(tmp_path, capsys):
+    out = tmp_path / "both.csv"
+    # the light 10 cells from the group: both substrates reach it within a few dozen steps
+    assert cli.main(["sweep", "light", "--grid", "p=8", "--seeds", "1-2", "--steps", "300",
+                     "--set", "light_source=[70,51]", "--substrate", "lattice,physics",
+                     "--out", str(out)]) == 0
+    with open(out) as fh:
+        rows = list(csv.DictReader(fh))
+    assert [(r["substrate"], r["seed"]) for r in rows] == [
+        ("lattice", "1"), ("lattice", "2"), ("physics", "1"), ("physics", "2")]
+    assert all(r["steps_to_light"] for r in rows)
+    table = capsys.readouterr().out
+    assert "physics / lattice median steps to the light:" in table
+    assert cli.main(["sweep", "light", "--grid", "p=8", "--substrate", "lattice,nope",
+                     "--out", str(tmp_path / "never.csv")]) == 2
+    assert not (tmp_path / "never.csv").exists()
 
 
 def test_same_seed_same_bytes_in_two_processes(tmp_path):
