@@ -30,32 +30,28 @@ class UsageError(Exception):
     """Bad command-line input: reported in one line, exit status 2."""
 
 
-def _nonnegative_int(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"'{text}' is not a whole number") from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"'{text}' must be >= 0")
-    return value
+class _Parser(argparse.ArgumentParser):
+    """argparse with its errors in one line, like every other bad input here."""
+
+    def error(self, message: str):
+        self.exit(2, f"{self.prog}: error: {message}\n")
 
 
-def _positive_int(text: str) -> int:
-    value = _nonnegative_int(text)
-    if value == 0:
-        raise argparse.ArgumentTypeError("'0' must be >= 1")
-    return value
+def _whole(option: str, minimum: int):
+    """An argparse type: a whole number >= minimum, else a one-line UsageError naming it."""
+    return lambda text: _option_int(text, option, minimum)
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="physswarm", description=__doc__.split("\n\n")[0])
+    parser = _Parser(prog="physswarm", description=__doc__.split("\n\n")[0])
     sub = parser.add_subparsers(dest="command", required=True)
 
     p_run = sub.add_parser("run", help="run a world and write summary.json and metrics.csv")
     p_run.add_argument("world", help="bundled world name (see 'physswarm worlds') or a .toml path")
     p_run.add_argument("--substrate", choices=SUBSTRATES, default=DEFAULT_SUBSTRATE)
-    p_run.add_argument("--seed", type=_nonnegative_int, default=0)
-    p_run.add_argument("--steps", type=_positive_int, help="control steps at most (world key 'steps')")
+    p_run.add_argument("--seed", type=_whole("--seed", 0), default=0)
+    p_run.add_argument("--steps", type=_whole("--steps", 1),
+                       help="control steps at most (world key 'steps')")
     p_run.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                        help="override a world key, e.g. --set p=0 --set R=7")
     p_run.add_argument("--out", type=Path, help="output folder (default runs/WORLD-SUBSTRATE-sSEED)")
@@ -72,7 +68,7 @@ def build_parser() -> argparse.ArgumentParser:
     p_sweep.add_argument("--seeds", default="0-4", help="seed range 0-4 or list 1,5,9 (default 0-4)")
     p_sweep.add_argument("--substrate", default=DEFAULT_SUBSTRATE, metavar="NAME[,NAME]",
                          help="substrate(s) to run, e.g. lattice,physics to compare them")
-    p_sweep.add_argument("--steps", type=_positive_int)
+    p_sweep.add_argument("--steps", type=_whole("--steps", 1))
     p_sweep.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE")
     p_sweep.add_argument("--out", type=Path, required=True, help="CSV file, one row per run")
 
@@ -330,8 +326,8 @@ def cmd_panel(args) -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
     try:
+        args = build_parser().parse_args(argv)
         return {"run": cmd_run, "sweep": cmd_sweep, "worlds": cmd_worlds, "plot": cmd_plot,
                 "panel": cmd_panel}[args.command](args)
     except (worlds.WorldError, UsageError) as exc:

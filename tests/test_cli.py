@@ -41,6 +41,9 @@ def test_worlds_lists_every_bundled_world(capsys):
     (["run", "light", "--set", "bogus=1"], "'bogus'"),
     (["run", "no_such_world"], "'no_such_world'"),
     (["run", "light", "--set", "R"], "'R'"),
+    (["run", "light", "--steps", "0"], "--steps '0' must be >= 1"),
+    (["run", "light", "--seed", "x"], "--seed 'x' is not a whole number"),
+    (["run", "light", "--substrate", "foo"], "invalid choice: 'foo'"),
 ])
 def test_bad_input_is_one_line_exit_2_nothing_written(tmp_path, args, names):
     out = tmp_path / "never"
