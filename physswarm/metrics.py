@@ -48,18 +48,25 @@ def shape(positions: np.ndarray) -> tuple[float, float]:
     return (raw / norm if norm > 0 else 1.0), raw
 
 
-def group_sizes(snapshot: Snapshot) -> np.ndarray:
-    """Sizes of the connected groups of active modules (largest first)."""
+def group_labels(snapshot: Snapshot) -> np.ndarray:
+    """(M,) the connected group of each active module (0, 1, ...); -1 for dormant ones."""
     rows = np.flatnonzero(snapshot.active)
+    labels = np.full(len(snapshot.active), -1)
     if rows.size == 0:
-        return np.zeros(0, dtype=int)
+        return labels
     local = np.full(len(snapshot.active), -1)
     local[rows] = np.arange(rows.size)
     edges = local[snapshot.contacts] if len(snapshot.contacts) else np.zeros((0, 2), int)
     edges = edges[(edges >= 0).all(axis=1)]
     graph = coo_matrix((np.ones(len(edges)), (edges[:, 0], edges[:, 1])), shape=(rows.size,) * 2)
-    _, labels = connected_components(graph, directed=False)
-    return np.sort(np.bincount(labels))[::-1]
+    _, labels[rows] = connected_components(graph, directed=False)
+    return labels
+
+
+def group_sizes(snapshot: Snapshot) -> np.ndarray:
+    """Sizes of the connected groups of active modules (largest first)."""
+    labels = group_labels(snapshot)
+    return np.sort(np.bincount(labels[labels >= 0]))[::-1]
 
 
 def light_reached(snapshot: Snapshot, scene: Scene) -> bool:

@@ -43,14 +43,7 @@ class Watch:
 
 def _reached_by_main(snap, scene) -> bool:
     """Is a module on the light a member of the largest group?"""
-    from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import connected_components
-
-    n = len(snap.active)
-    e = snap.contacts
-    _, label = connected_components(coo_matrix((np.ones(len(e)), (e[:, 0], e[:, 1])), shape=(n, n)),
-                                    directed=False)
-    label = np.where(snap.active, label, -1)
+    label = metrics.group_labels(snap)
     main = np.bincount(label[label >= 0]).argmax()
     near = np.linalg.norm(snap.positions - np.asarray(scene.light), axis=1) <= scene.reach_radius
     return bool((near & (label == main)).any())
