@@ -29,16 +29,21 @@ def mean_distance(points: np.ndarray) -> float:
     return float(np.linalg.norm(points - points.mean(axis=0), axis=1).mean())
 
 
-@lru_cache(maxsize=None)
-def compact_mean_distance(n: int) -> float:
-    """Mean distance from the centroid of the n hex cells nearest a cell centre."""
+def compact_cells(n: int) -> np.ndarray:
+    """(n, 2) centres of the n hex cells nearest a cell centre at the origin: the tightest
+    packing of n modules (ties broken by angle, reproducibly)."""
     radius = int(np.ceil(np.sqrt(n / 2.5))) + 3  # hex ball of this radius holds > n cells
     j, i = np.mgrid[-radius : radius + 1, -radius : radius + 1]
     centres = np.stack([i + 0.5 * (j % 2), j * np.sqrt(3.0) / 2.0], axis=-1).reshape(-1, 2)
     dist = np.round(np.linalg.norm(centres, axis=1), 9)
     angle = np.arctan2(centres[:, 1], centres[:, 0])
-    nearest = centres[np.lexsort((angle, dist))[:n]]  # ties broken by angle, reproducibly
-    return mean_distance(nearest)
+    return centres[np.lexsort((angle, dist))[:n]]
+
+
+@lru_cache(maxsize=None)
+def compact_mean_distance(n: int) -> float:
+    """Mean distance from the centroid of the n hex cells nearest a cell centre."""
+    return mean_distance(compact_cells(n))
 
 
 def shape(positions: np.ndarray) -> tuple[float, float]:

@@ -19,6 +19,7 @@ from collections import defaultdict
 import numpy as np
 
 from physswarm import world as worlds
+from physswarm.metrics import compact_cells
 from physswarm.controllers.turing import TuringController, TuringParams
 from physswarm.physics import substrate as physics
 from physswarm.run import run
@@ -54,11 +55,7 @@ _timed(physics, "sense_light", "view")  # the light is sensed through the substr
 
 def hex_disk(n: int, centre: np.ndarray) -> np.ndarray:
     """Centres of the n lattice cells nearest a cell centre."""
-    radius = int(np.ceil(np.sqrt(n / 2.5))) + 3
-    j, i = np.mgrid[-radius:radius + 1, -radius:radius + 1]
-    pts = np.stack([i + 0.5 * (j % 2), j * np.sqrt(3.0) / 2.0], axis=-1).reshape(-1, 2)
-    order = np.lexsort((np.arctan2(pts[:, 1], pts[:, 0]), np.round(np.hypot(*pts.T), 9)))
-    return pts[order[:n]] + centre
+    return compact_cells(n) + centre
 
 
 def cluster(n: int, steps: int) -> dict:
