@@ -1,11 +1,14 @@
 """Benchmark of the physics substrate: milliseconds per control step, split by concern.
 
 For clusters of N modules (hex disks, no light, r = 3 so that modules keep moving) it prints the
-time per control step spent in Pymunk's own stepping, view building (contacts, faces, slots,
-light), the controller, joint bookkeeping (latching, releasing, breaking) and the rest (thrust
-control and batched state transfer), then bare Pymunk stepping of the same bodies, joints and
-substeps, measured in the same process. Then the standard light case: wall time to the light
-and control steps per second. Not a test: a script.
+time per control step, the part of it in Pymunk's own stepping and the overhead on top of it
+(everything else, as a share of Pymunk's stepping), with the overhead split into view building
+(contacts, faces, slots, light), the controller, joint bookkeeping (latching, releasing,
+breaking) and the rest (thrust control and batched state transfer); then bare Pymunk stepping
+of the same bodies, joints and substeps with no control, interleaved with the control steps.
+The split comes from a second, identical run (same seed: the same trajectory) whose timers cost
+time of their own; the totals come from a run that times Pymunk's stepping only. Then the
+standard light case: wall time to the light and control steps per second. Not a test: a script.
 
     python tests/benchmarks/bench_physics.py [--sizes 100 1000 3000 10000] [--light-seeds 1 2]
 """
@@ -41,16 +44,16 @@ def _timed(owner, name, bucket):
     setattr(owner, name, wrapper)
 
 
-def instrument(sub) -> None:
+def instrument(sub, detailed: bool) -> None:
     _timed(sub.space, "step", "pymunk")
+    if not detailed:
+        return
     _timed(sub, "_sense", "view")
+    _timed(physics, "sense_light", "view")  # the light is sensed through the substrate's import
     for name in ("potentials", "moves", "dormant_steps", "revives", "goes_dormant"):
         _timed(sub.controller, name, "controller")
     for name in ("add", "release", "break_overloaded"):
         _timed(sub.bonds, name, "joints")
-
-
-_timed(physics, "sense_light", "view")  # the light is sensed through the substrate's import
 
 
 def hex_disk(n: int, centre: np.ndarray) -> np.ndarray:
@@ -58,32 +61,36 @@ def hex_disk(n: int, centre: np.ndarray) -> np.ndarray:
     return compact_cells(n) + centre
 
 
-def cluster(n: int, steps: int) -> dict:
+def cluster(n: int, steps: int, detailed: bool) -> dict:
+    """Seconds per control step by bucket, `bare` stepping and moves started, for N = n."""
     world = worlds.load("aggregate", ["width=300", "height=300", "r=3"])
     positions = hex_disk(n, np.array([150.0, 130.0 - 130.0 % (np.sqrt(3) / 2)]))
     rng = np.random.default_rng(0)
     sub = physics.PhysicsSubstrate(world, TuringController(TuringParams.from_world(world.params)),
                                    rng, layout=(positions, np.ones(n, bool)))
     bare_step = sub.space.step  # Pymunk's own, before instrumenting
-    instrument(sub)
-    sub.step(rng)  # warm-up (first-call costs, lookup tables)
-    CLOCK.clear()
-    started = time.perf_counter()
-    moves = 0
-    for _ in range(steps):
-        sub.step(rng)
-        moves += sub.moved
-    total = (time.perf_counter() - started) / steps
-    split = {k: v / steps for k, v in CLOCK.items()}
-    split["other"] = total - sum(split.values())
-    # bare stepping: the same space (bodies, joints) for as many substeps, no control at all
-    substeps = sub.params.substeps
-    t = time.perf_counter()
-    for _ in range(steps):
-        for _ in range(substeps):
-            bare_step(sub.params.dt)
-    bare = (time.perf_counter() - t) / steps
-    return dict(n=n, total=total, bare=bare, moves=moves / steps, **split)
+    sense_light = physics.sense_light
+    instrument(sub, detailed)
+    try:
+        sub.step(rng)  # warm-up (first-call costs, lookup tables)
+        CLOCK.clear()
+        total = bare = 0.0
+        moves = 0
+        for _ in range(steps):
+            t = time.perf_counter()
+            sub.step(rng)
+            total += time.perf_counter() - t
+            moves += sub.moved
+            # bare stepping of the same space for as many substeps with no control, between
+            # the control steps so that both see the same machine load
+            t = time.perf_counter()
+            for _ in range(sub.params.substeps):
+                bare_step(sub.params.dt)
+            bare += time.perf_counter() - t
+    finally:
+        physics.sense_light = sense_light
+    return dict(total=total / steps, bare=bare / steps, moves=moves / steps,
+                **{k: v / steps for k, v in CLOCK.items()})
 
 
 def light_case(seeds) -> None:
@@ -103,14 +110,20 @@ def main() -> None:
     parser.add_argument("--light-seeds", type=int, nargs="*", default=[1])
     args = parser.parse_args()
     steps_for = {100: 100, 1000: 20, 3000: 8, 10000: 3}
-    print(f"{'N':>6} {'total':>8} {'pymunk':>8} {'view':>7} {'ctrl':>7} {'joints':>7} "
-          f"{'other':>7} {'bare':>8} {'overhead':>9} {'moves':>6}  (ms per control step)")
+    print(f"{'N':>6} {'total':>8} {'pymunk':>8} {'overhead':>9} {'view':>7} {'ctrl':>7} "
+          f"{'joints':>7} {'other':>7} {'bare':>8} {'total/bare':>10} {'moves':>6}"
+          "  (ms per control step)")
     for n in args.sizes:
-        r = cluster(n, steps_for.get(n, max(2, 20000 // n)))
-        overhead = (r["total"] - r["pymunk"]) / r["bare"]
-        print(f"{n:6d} {1e3 * r['total']:8.2f} {1e3 * r['pymunk']:8.2f} {1e3 * r['view']:7.2f} "
-              f"{1e3 * r['controller']:7.2f} {1e3 * r['joints']:7.2f} {1e3 * r['other']:7.2f} "
-              f"{1e3 * r['bare']:8.2f} {100 * overhead:8.0f}% {r['moves']:6.1f}", flush=True)
+        steps = steps_for.get(n, max(2, 20000 // n))
+        plain, split = cluster(n, steps, detailed=False), cluster(n, steps, detailed=True)
+        overhead = plain["total"] - plain["pymunk"]
+        parts = [split[k] for k in ("view", "controller", "joints")]
+        other = split["total"] - split["pymunk"] - sum(parts)
+        print(f"{n:6d} {1e3 * plain['total']:8.2f} {1e3 * plain['pymunk']:8.2f} "
+              f"{100 * overhead / plain['pymunk']:8.0f}% "
+              + " ".join(f"{1e3 * v:7.2f}" for v in parts + [other])
+              + f" {1e3 * plain['bare']:8.2f} {plain['total'] / plain['bare']:10.2f}"
+              f" {plain['moves']:6.1f}", flush=True)
     light_case(args.light_seeds)
 
 
