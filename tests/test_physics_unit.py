@@ -1,5 +1,5 @@
 """The physics substrate's pieces: start layout, world keys, face view, single and flanked
-moves, move exclusion, determinism across processes."""
+moves, move exclusion and its contention, neighbour queries, determinism across processes."""
 
 from __future__ import annotations
 
@@ -13,6 +13,8 @@ from physswarm import world as worlds
 from physswarm.controllers.turing import TuringController, TuringParams
 from physswarm.lattice import LatticeSubstrate
 from physswarm.physics import PhysicsSubstrate
+from physswarm.physics.contention import neighbour_lists, take_turns
+from physswarm.physics.neighbours import Grid, pairs_near
 from physswarm.physics.substrate import EXCLUSION
 from physswarm.view import FACES
 
@@ -197,3 +199,52 @@ def test_two_processes_give_identical_outputs(tmp_path):
         outputs.append(((out / "summary.json").read_bytes(), (out / "metrics.csv").read_bytes()))
     assert outputs[0] == outputs[1]
     assert b"physics" in outputs[0][0]
+
+
+def _passes(starts, others, eligible, draw, moves):
+    """The contention protocol as robots run it: in each pass every eligible module whose draw
+    is the lowest of the eligible ones around it decides; a mover blocks those around it."""
+    eligible, decided = eligible.copy(), np.zeros(eligible.size, bool)
+    while eligible.any():
+        deciders = [m for m in np.flatnonzero(eligible)
+                    if all(not eligible[o] or draw[o] > draw[m]
+                           for o in others[starts[m]:starts[m + 1]])]
+        for m in deciders:
+            eligible[m], decided[m] = False, True
+        for m in deciders:
+            if moves[m]:
+                eligible[others[starts[m]:starts[m + 1]]] = False
+    return np.flatnonzero(decided)
+
+
+@pytest.mark.parametrize("seed", SEEDS)
+def test_one_scan_in_draw_order_gives_what_the_passes_give(seed):
+    rng = np.random.default_rng(seed)
+    points = rng.random((300, 2)) * 20
+    starts, others = neighbour_lists(Grid.build(points, 2.5).pairs_within(2.5)[0], 300)
+    eligible, draw, moves = rng.random(300) < 0.8, rng.random(300), rng.random(300) < 0.4
+    scan = take_turns(np.argsort(draw, kind="stable"), starts, others, eligible, moves)
+    assert np.array_equal(scan, _passes(starts, others, eligible, draw, moves))
+    movers = scan[moves[scan]]
+    assert movers.size > 5  # and no two movers are neighbours:
+    assert not np.isin(np.concatenate([others[starts[m]:starts[m + 1]] for m in movers]),
+                       movers).any()
+
+
+@pytest.mark.parametrize("seed", SEEDS)
+def test_grid_queries_match_brute_force(seed):
+    rng = np.random.default_rng(seed)
+    points = rng.random((400, 2)) * [30, 12] + 5
+    grid = Grid.build(points, 2.5)
+    d2 = ((points[:, None] - points[None]) ** 2).sum(axis=2)
+    pairs, squared = grid.pairs_within(2.5)
+    expected = np.argwhere(np.triu(d2 <= 2.5 ** 2, k=1))
+    assert sorted(map(tuple, pairs.tolist())) == sorted(map(tuple, expected.tolist()))
+    assert np.allclose(squared, d2[pairs[:, 0], pairs[:, 1]])
+    queries = rng.random((500, 2)) * [34, 16] + 3  # some outside the centres' span
+    near = ((queries[:, None] - points[None]) ** 2).sum(axis=2) < 0.9 ** 2
+    assert np.array_equal(grid.any_within(queries, 0.9), near.any(axis=1))
+    some = np.array([0, 7, 99])
+    found = pairs_near(some, points, np.ones(400, bool), 1.3)
+    assert sorted(map(tuple, found.tolist())) == sorted(
+        (m, j) for m in some for j in np.flatnonzero(d2[m] <= 1.3 ** 2) if j != m)

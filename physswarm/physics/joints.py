@@ -10,6 +10,7 @@ the same sequence in every run.
 
 from __future__ import annotations
 
+import numba
 import numpy as np
 import pymunk
 
@@ -32,13 +33,9 @@ class Bonds:
         self.break_force, self.rest = break_force, rest
         self.n = len(bodies)
         self.pairs = np.zeros((0, 2), dtype=np.int64)
-        self._springs: list[pymunk.DampedSpring] = []
+        self.keys = np.zeros(0, dtype=np.int64)  # sorted pair keys i * n + j of the bonds
+        self._spring_of: dict[int, pymunk.DampedSpring] = {}  # by key
         self.broken = 0  # bonds broken by load, over the run
-
-    @property
-    def keys(self) -> np.ndarray:
-        """Sorted pair keys i * n + j of the bonds."""
-        return self.pairs[:, 0] * self.n + self.pairs[:, 1]
 
     def has(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
         """Elementwise: are modules a and b bonded?"""
@@ -58,20 +55,17 @@ class Bonds:
         springs = [pymunk.DampedSpring(self.bodies[a], self.bodies[b], (0, 0), (0, 0),
                                        self.rest, self.stiffness, self.damping) for a, b in new]
         self.space.add(*springs)
-        all_pairs = np.concatenate([self.pairs, new])
-        all_springs = self._springs + springs
-        order = np.argsort(all_pairs[:, 0] * self.n + all_pairs[:, 1], kind="stable")
-        self.pairs = all_pairs[order]
-        self._springs = [all_springs[k] for k in order]
+        self._spring_of.update(zip(keys.tolist(), springs))
+        at = np.searchsorted(self.keys, keys)
+        self.keys = np.insert(self.keys, at, keys)
+        self.pairs = np.insert(self.pairs, at, new, axis=0)
 
     def remove(self, mask: np.ndarray) -> int:
         """Unlatch the bonds where `mask` (over `pairs`) is True; returns how many."""
-        gone = np.flatnonzero(mask)
+        gone = self.keys[mask]
         if gone.size:
-            self.space.remove(*[self._springs[k] for k in gone])
-            keep = np.flatnonzero(~mask)
-            self.pairs = self.pairs[keep]
-            self._springs = [self._springs[k] for k in keep]
+            self.space.remove(*[self._spring_of.pop(k) for k in gone.tolist()])
+            self.pairs, self.keys = self.pairs[~mask], self.keys[~mask]
         return int(gone.size)
 
     def release(self, modules: np.ndarray, keep_partner: np.ndarray | None = None) -> int:
@@ -94,23 +88,26 @@ class Bonds:
             touches &= ~member(self.keys, np.sort(np.concatenate(keep_keys)))
         return self.remove(touches)
 
-    def loads(self, positions: np.ndarray) -> np.ndarray:
-        """Spring load of every bond, from the centres (positive = stretched)."""
-        d = np.linalg.norm(positions[self.pairs[:, 0]] - positions[self.pairs[:, 1]], axis=1)
-        return self.stiffness * (d - self.rest)
-
     def break_overloaded(self, positions: np.ndarray) -> int:
-        """Remove bonds whose load exceeds the breaking force; returns how many broke.
-
-        Runs every substep, so it compares squared lengths with the squared length at which the
-        load reaches the breaking force (same answer as `loads`, no square roots)."""
+        """Remove bonds whose load exceeds the breaking force; returns how many broke."""
         if self.pairs.size == 0:
             return 0
-        gap = positions[self.pairs[:, 0]] - positions[self.pairs[:, 1]]
-        limit = (self.rest + self.break_force / self.stiffness) ** 2
-        over = np.einsum("ij,ij->i", gap, gap) > limit
+        limit = self.rest + self.break_force / self.stiffness  # length at the breaking load
+        over = stretched_beyond(self.pairs, positions, limit * limit)
         if not over.any():
             return 0
         broke = self.remove(over)
         self.broken += broke
         return broke
+
+
+@numba.njit(cache=True)
+def stretched_beyond(pairs, positions, squared_limit):
+    """Which pairs are farther apart than the square root of `squared_limit`. Runs every
+    substep over every bond, so it is one compiled loop with no square roots."""
+    over = np.zeros(pairs.shape[0], dtype=np.bool_)
+    for k in range(pairs.shape[0]):
+        dx = positions[pairs[k, 0], 0] - positions[pairs[k, 1], 0]
+        dy = positions[pairs[k, 0], 1] - positions[pairs[k, 1], 1]
+        over[k] = dx * dx + dy * dy > squared_limit
+    return over

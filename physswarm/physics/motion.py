@@ -20,6 +20,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 
 #: The brake takes over this close to the goal (fraction of a contact distance).
@@ -40,23 +41,38 @@ class Drive:
     thrust: float
     contact: float
 
-    def towards(self, target: np.ndarray, position: np.ndarray, velocity: np.ndarray,
-                final: np.ndarray | bool = True) -> np.ndarray:
-        """Thrust (m, 2) towards `target`; where `final` is False the target is a waypoint to
-        pass through, not a place to stop at."""
-        reach = BRAKE_RANGE * self.contact
-        gain = self.thrust / reach
-        offset = target - position
-        dist = np.linalg.norm(offset, axis=1, keepdims=True)
-        brake = gain * offset - 2.0 * np.sqrt(gain) * velocity
-        cruise = self.thrust * offset / np.maximum(dist, 1e-12)
-        force = np.where(np.asarray(final)[..., None] & (dist < reach), brake, cruise)
-        norm = np.linalg.norm(force, axis=1, keepdims=True)
-        return force * np.minimum(1.0, self.thrust / np.maximum(norm, 1e-12))
+    def towards(self, target: np.ndarray, position: np.ndarray, velocity: np.ndarray
+                ) -> np.ndarray:
+        """Thrust (m, 2) of modules at `position` moving at `velocity` to stop at `target`."""
+        return _towards(target, position, velocity, self.thrust, BRAKE_RANGE * self.contact)
+
+
+@numba.njit(cache=True)
+def _towards(target, position, velocity, thrust, reach):
+    force = np.empty_like(target)
+    for k in range(target.shape[0]):
+        force[k] = _thrust(target[k], position[k], velocity[k], True, thrust, reach)
+    return force
+
+
+@numba.njit(cache=True)
+def _thrust(target, position, velocity, final, thrust, reach):
+    """The motor's thrust towards `target`; where `final` is False the target is a waypoint to
+    pass through at full thrust, not a place to stop at."""
+    ox, oy = target[0] - position[0], target[1] - position[1]
+    dist = np.sqrt(ox * ox + oy * oy)
+    if final and dist < reach:
+        gain = thrust / reach
+        fx = gain * ox - 2.0 * np.sqrt(gain) * velocity[0]
+        fy = gain * oy - 2.0 * np.sqrt(gain) * velocity[1]
+    else:
+        fx, fy = thrust * ox / max(dist, 1e-12), thrust * oy / max(dist, 1e-12)
+    scale = min(1.0, thrust / max(np.sqrt(fx * fx + fy * fy), 1e-12))
+    return np.array([fx * scale, fy * scale])
 
 
 class Moves:
-    """State of the moves in progress (one slot per module, vectorised over movers)."""
+    """State of the moves in progress (one slot per module)."""
 
     def __init__(self, n: int, drive: Drive, timeout: int):
         self.drive, self.timeout = drive, timeout
@@ -85,55 +101,65 @@ class Moves:
         self.moving[modules] = False
         self.returning[modules] = False
 
-    def slots(self, movers: np.ndarray, positions: np.ndarray) -> np.ndarray:
-        """Where each mover is headed now (its slot, or home if returning), from where its
-        pivot is now."""
-        piv = positions[self.pivot[movers]]
-        home = piv + self.home[movers]
-        ahead = piv + self.drive.contact * np.stack([np.cos(self.goal[movers]),
-                                                     np.sin(self.goal[movers])], axis=1)
-        return np.where(self.returning[movers, None], home, ahead)
+    def advance(self, positions: np.ndarray, velocities: np.ndarray
+                ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """One substep of the moves in progress: (arrived, movers, thrust (m, 2)).
 
-    def forces(self, positions: np.ndarray, velocities: np.ndarray
-               ) -> tuple[np.ndarray, np.ndarray]:
-        """(movers, thrust (m, 2)) of the moves in progress, for one substep."""
+        `arrived` are the movers in their slot (or back home) and at rest: the caller ends
+        their moves. The others advance their clocks (turning back, counted as abandoned, on
+        timing out) and get this substep's thrust.
+        """
         movers = np.flatnonzero(self.moving)
         if movers.size == 0:
-            return movers, np.zeros((0, 2))
-        target = self.slots(movers, positions)
-        piv = positions[self.pivot[movers]]
-        rel = positions[movers] - piv
-        now = np.arctan2(rel[:, 1], rel[:, 0])
-        # An arc move aims at a waypoint ahead on the circle round its pivot; a flanked move or
-        # a return drives straight (the squeeze goes through the flankers' gap).
-        to_target = target - piv
-        want = np.arctan2(to_target[:, 1], to_target[:, 0])
-        step = np.clip((want - now + np.pi) % (2 * np.pi) - np.pi, -ARC_LEAD, ARC_LEAD)
-        lead = now + step
-        arc = piv + self.drive.contact * np.stack([np.cos(lead), np.sin(lead)], axis=1)
-        straight = (self.flank[movers] >= 0) | self.returning[movers]
-        final = straight | (np.abs(step) < ARC_LEAD)  # the waypoint is the slot itself
-        waypoint = np.where(final[:, None], target, arc)
-        return movers, self.drive.towards(waypoint, positions[movers], velocities[movers], final)
-
-    def arrivals(self, positions: np.ndarray, velocities: np.ndarray) -> np.ndarray:
-        """Advance the clocks; returns the movers that are in their slot (or back home), at
-        rest. Movers that time out turn back (counted as abandoned)."""
-        movers = np.flatnonzero(self.moving)
-        if movers.size == 0:
-            return movers
-        there = np.linalg.norm(positions[movers] - self.slots(movers, positions), axis=1)
-        slow = np.linalg.norm(velocities[movers], axis=1) < SETTLED * self.drive.thrust
-        there = (there < ARRIVAL * self.drive.contact) & slow
-        self.completed += int((there & ~self.returning[movers]).sum())
-        self.elapsed[movers] += 1
-        turn = movers[~there & ~self.returning[movers] & (self.elapsed[movers] >= self.timeout)]
-        self.abandoned += turn.size
-        self.returning[turn] = True
-        return movers[there]
+            return movers, movers, np.zeros((0, 2))
+        there, thrust, completed, abandoned = _advance(
+            movers, self.pivot, self.flank, self.goal, self.home, self.returning, self.elapsed,
+            positions, velocities, self.drive.thrust, self.drive.contact, self.timeout)
+        self.completed += completed
+        self.abandoned += abandoned
+        return movers[there], movers[~there], thrust[~there]
 
 
-def walk_forces(drive: Drive, targets: np.ndarray, positions: np.ndarray,
-                velocities: np.ndarray) -> np.ndarray:
-    """Thrust of dormant modules towards the face they walk to this step."""
-    return drive.towards(targets, positions, velocities)
+@numba.njit(cache=True)
+def _advance(movers, pivot, flank, goal, home, returning, elapsed, positions, velocities,
+             thrust, contact, timeout):
+    """`Moves.advance` for every mover, updating `returning` and `elapsed` in place.
+
+    An arc move aims at a waypoint at most ARC_LEAD ahead on the circle round its pivot; a
+    flanked move or a return drives straight at its goal (the squeeze goes through the
+    flankers' gap). The slot is held where it was, relative to the pivot, when the move began.
+    """
+    m = movers.size
+    there = np.zeros(m, dtype=np.bool_)
+    force = np.zeros((m, 2))
+    completed = abandoned = 0
+    for k in range(m):
+        i = movers[k]
+        piv = positions[pivot[i]]
+        if returning[i]:
+            target = piv + home[i]
+        else:
+            target = piv + contact * np.array([np.cos(goal[i]), np.sin(goal[i])])
+        off = positions[i] - target
+        speed = np.sqrt(velocities[i, 0] ** 2 + velocities[i, 1] ** 2)
+        if np.sqrt(off[0] ** 2 + off[1] ** 2) < ARRIVAL * contact and speed < SETTLED * thrust:
+            there[k] = True
+            completed += not returning[i]
+            continue
+        elapsed[i] += 1
+        if not returning[i] and elapsed[i] >= timeout:
+            returning[i] = True
+            abandoned += 1
+            target = piv + home[i]
+        waypoint, final = target, True
+        if flank[i] < 0 and not returning[i]:
+            now = np.arctan2(positions[i, 1] - piv[1], positions[i, 0] - piv[0])
+            want = np.arctan2(target[1] - piv[1], target[0] - piv[0])
+            lead = (want - now + np.pi) % (2 * np.pi) - np.pi
+            if abs(lead) >= ARC_LEAD:
+                lead = ARC_LEAD if lead > 0 else -ARC_LEAD
+                final = False
+                waypoint = piv + contact * np.array([np.cos(now + lead), np.sin(now + lead)])
+        force[k] = _thrust(waypoint, positions[i], velocities[i], final, thrust,
+                           BRAKE_RANGE * contact)
+    return there, force, completed, abandoned

@@ -17,11 +17,12 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numba
 import numpy as np
-from scipy.spatial import cKDTree
 
 from physswarm import light as lightlib
 from physswarm.physics.joints import member
+from physswarm.physics.neighbours import Grid
 from physswarm.view import FACES, LIGHT_LIT, LIGHT_NONE, LIGHT_SHADOWED, FaceView
 
 SECTOR = np.pi / 3.0
@@ -51,11 +52,38 @@ class Sensed:
     slots: np.ndarray  # (n, 6, 2) world position of each face's slot
     seen: np.ndarray  # (E, 2) active pairs i < j that see each other (touching or bonded)
     latchable: np.ndarray  # (L, 2) active pairs within latch distance, i < j
-    near: np.ndarray  # (K, 2) pairs within the exclusion distance, i < j
+    near: np.ndarray  # (K, 2) pairs within the exclusion distance, i < j (`Grid` order)
 
 
-def _wrap(angle: np.ndarray) -> np.ndarray:
-    return (angle + np.pi) % (2 * np.pi) - np.pi
+@numba.njit(cache=True)
+def place_on_faces(observer, other, bearing, n):
+    """(n, 6) module seen on each face (-1: none) from directed contacts (`bearing` in the
+    observer's frame). Each contact goes to the face whose sector holds its bearing; of two on
+    one face the one nearer the face's middle keeps it (the first listed on a tie), and the
+    other takes its second-nearest face if no contact holds that one."""
+    on_face = np.full((n, 6), -1, dtype=np.int64)
+    miss_of = np.full((n, 6), np.inf)
+    face = np.empty(observer.size, dtype=np.int64)
+    miss = np.empty(observer.size)
+    for k in range(observer.size):
+        face[k] = np.int64(np.round(bearing[k] / SECTOR)) % 6
+        miss[k] = (bearing[k] - face[k] * SECTOR + np.pi) % (2 * np.pi) - np.pi
+        i = observer[k]
+        if abs(miss[k]) < miss_of[i, face[k]]:
+            miss_of[i, face[k]] = abs(miss[k])
+            on_face[i, face[k]] = other[k]
+    taken = on_face >= 0
+    second_of = np.full((n, 6), np.inf)
+    for k in range(observer.size):
+        i = observer[k]
+        if on_face[i, face[k]] == other[k]:
+            continue
+        second = (face[k] + (1 if miss[k] >= 0 else -1)) % 6
+        off = SECTOR - abs(miss[k])
+        if not taken[i, second] and off < second_of[i, second]:
+            second_of[i, second] = off
+            on_face[i, second] = other[k]
+    return on_face
 
 
 def rect_distance(points: np.ndarray, rects: np.ndarray) -> np.ndarray:
@@ -95,15 +123,14 @@ def sense(positions: np.ndarray, angles: np.ndarray, active: np.ndarray, bonds, 
     """The face view of every module from the current body state (`bonds`: a `Bonds`;
     `moving` modules do not latch until their move ends)."""
     n = len(positions)
-    tree = cKDTree(positions)
-    near = tree.query_pairs(geo.exclusion, output_type="ndarray").astype(np.int64)
-    near = near[np.lexsort((near[:, 1], near[:, 0]))] if len(near) else np.zeros((0, 2), np.int64)
-    gap = np.linalg.norm(positions[near[:, 0]] - positions[near[:, 1]], axis=1)
-    close = near[gap <= geo.latch]
-    dist = gap[gap <= geo.latch]
+    grid = Grid.build(positions, geo.exclusion)
+    near, squared = grid.pairs_within(geo.exclusion)
+    within = np.flatnonzero(squared <= geo.latch ** 2)
+    within = within[np.argsort(near[within, 0] * n + near[within, 1])]
+    close = near[within]  # sorted by pair
+    touching = squared[within] <= geo.touch ** 2
     both_active = active[close[:, 0]] & active[close[:, 1]]
     bonded = bonds.has(close[:, 0], close[:, 1])
-    touching = dist <= geo.touch
     seen_mask = both_active & (touching | bonded)
     contact_mask = seen_mask | touching  # dormant modules are seen as obstacles when touching
     free = np.ones(n, bool) if moving is None else ~moving
@@ -115,51 +142,38 @@ def sense(positions: np.ndarray, angles: np.ndarray, active: np.ndarray, bonds, 
     oth = np.concatenate([pairs[:, 1], pairs[:, 0]])
     rel = positions[oth] - positions[obs]
     bearing = np.arctan2(rel[:, 1], rel[:, 0]) - angles[obs]
-    face = np.round(bearing / SECTOR).astype(np.int64) % FACES
-    miss = _wrap(bearing - face * SECTOR)
-    on_face = np.full((n, FACES), -1, dtype=np.int64)  # module seen on each face (any state)
-    placed = np.zeros(obs.size, dtype=bool)
-    for attempt in range(2):  # nearest face first, then the second-nearest for the displaced
-        if attempt == 1:
-            face = (face + np.where(miss >= 0, 1, -1)) % FACES
-            miss = SECTOR - np.abs(miss)
-        todo = np.flatnonzero(~placed)
-        todo = todo[on_face[obs[todo], face[todo]] < 0]
-        order = todo[np.lexsort((np.abs(miss[todo]), face[todo], obs[todo]))]
-        cell = obs[order] * FACES + face[order]
-        first = np.r_[True, cell[1:] != cell[:-1]] if cell.size else np.zeros(0, bool)
-        win = order[first]
-        on_face[obs[win], face[win]] = oth[win]
-        placed[win] = True
+    on_face = place_on_faces(obs, oth, bearing, n)  # module seen on each face (any state)
 
     is_active_nb = (on_face >= 0) & active[np.maximum(on_face, 0)]
     neighbour = np.where(is_active_nb, on_face, -1)
     dormant_there = (on_face >= 0) & ~is_active_nb
     occupied = neighbour >= 0
 
-    # Slots of the empty faces.
+    # Slots of the empty faces (an occupied face's slot is its neighbour's place).
     face_angle = angles[:, None] + np.arange(FACES)[None, :] * SECTOR
     face_dir = np.stack([np.cos(face_angle), np.sin(face_angle)], axis=-1)  # (n, 6, 2)
-    own = positions[:, None, :]
-    slots = own + geo.contact * face_dir
+    slots = positions[:, None, :] + geo.contact * face_dir
     left, right = np.roll(neighbour, 1, axis=1), np.roll(neighbour, -1, axis=1)  # faces k-1, k+1
-    flanked = (left >= 0) & (right >= 0)
-    pivot = np.where(left >= 0, left, right)
+    mod, fc = np.nonzero(~occupied)
+    own, out = positions[mod], face_dir[mod, fc]
+    lft, rgt = left[mod, fc], right[mod, fc]
+    pivot = np.where(lft >= 0, lft, rgt)
+    flanked = (lft >= 0) & (rgt >= 0)
     single = (pivot >= 0) & ~flanked
-    p_pos = positions[np.maximum(pivot, 0)]
     # touching the module and its pivot: the intersection on the face's side
-    around = far_intersection(np.broadcast_to(own, p_pos.shape), p_pos,
-                               own - 2 * geo.contact * face_dir, geo.contact)
-    slots = np.where(single[..., None], around, slots)
-    beside = far_intersection(positions[np.maximum(left, 0)], positions[np.maximum(right, 0)],
-                               np.broadcast_to(own, p_pos.shape), geo.contact)
-    slots = np.where(flanked[..., None], beside, slots)
-
-    flat = slots.reshape(-1, 2)
-    wall = walled(flat, geo).reshape(n, FACES)
-    hit, _ = tree.query(flat, k=1, distance_upper_bound=geo.contact * SLOT_CLEARANCE)
-    crowded = np.isfinite(hit).reshape(n, FACES)
-    blocked = ~occupied & (dormant_there | wall | crowded)
+    around = far_intersection(own, positions[np.maximum(pivot, 0)], own - 2 * geo.contact * out,
+                               geo.contact)
+    # touching both flankers, on the side away from the module
+    beside = far_intersection(positions[np.maximum(lft, 0)], positions[np.maximum(rgt, 0)], own,
+                               geo.contact)
+    empty_slots = np.where(single[:, None], around,
+                           np.where(flanked[:, None], beside, slots[mod, fc]))
+    slots[mod, fc] = empty_slots
+    wall = np.zeros((n, FACES), dtype=bool)
+    wall[mod, fc] = walled(empty_slots, geo)
+    crowded = np.zeros((n, FACES), dtype=bool)
+    crowded[mod, fc] = grid.any_within(empty_slots, geo.contact * SLOT_CLEARANCE)
+    blocked = dormant_there | wall | crowded  # all on empty faces
 
     seen = close[seen_mask]
     seen_keys = seen[:, 0] * n + seen[:, 1]
@@ -170,7 +184,7 @@ def sense(positions: np.ndarray, angles: np.ndarray, active: np.ndarray, bonds, 
     rank = np.empty(n, dtype=np.int64)
     row = np.round(positions[:, 1] / (geo.contact * np.sqrt(3) / 2))
     rank[np.lexsort((positions[:, 0], row))] = np.arange(n)
-    view = FaceView(rows=np.arange(n), neighbour=neighbour, blocked=blocked, wall=wall & ~occupied,
+    view = FaceView(rows=np.arange(n), neighbour=neighbour, blocked=blocked, wall=wall,
                     linked=linked, light_dir=np.zeros((n, 2)), light=np.zeros(n, np.int8),
                     scan_rank=rank)
     return Sensed(view=view, slots=slots, seen=seen, latchable=latchable, near=near)

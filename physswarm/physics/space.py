@@ -10,6 +10,8 @@ computed in each body's own frame (its angle), so nothing downstream assumes the
 
 from __future__ import annotations
 
+from functools import lru_cache
+
 import numpy as np
 import pymunk
 import pymunk.batch as batch
@@ -60,6 +62,14 @@ def build_space(positions: np.ndarray, radius: float, walls: np.ndarray,
     return space, bodies
 
 
+@lru_cache(maxsize=None)
+def _layout(fields) -> tuple[int, list[tuple[int, int]]]:
+    """Record stride and the (start, width) of position, velocity, angle (those in `fields`)."""
+    layout = batch.get_body_layout(fields)
+    kinds = (batch.BodyFields.POSITION, batch.BodyFields.VELOCITY, batch.BodyFields.ANGLE)
+    return layout.float_stride, [layout[kind] for kind in kinds if kind in fields]
+
+
 class Bodies:
     """Batched access to all module bodies, in module order (vectorised, no loop over bodies).
 
@@ -68,6 +78,7 @@ class Bodies:
     """
 
     _STATE = batch.BodyFields.POSITION | batch.BodyFields.VELOCITY | batch.BodyFields.ANGLE
+    _MOTION = batch.BodyFields.POSITION | batch.BodyFields.VELOCITY
     _FORCE = batch.BodyFields.FORCE
 
     def __init__(self, space: pymunk.Space, bodies: list[pymunk.Body]):
@@ -83,25 +94,29 @@ class Bodies:
             raise RuntimeError("Pymunk's body order does not match the modules")
         if np.array_equal(self._order, np.arange(self._order[0], self._order[0] + self.n)):
             self._order = slice(self._order[0], self._order[0] + self.n)  # no gather needed
-        layout = batch.get_body_layout(self._STATE)
-        self._angle = layout[batch.BodyFields.ANGLE][0]
-        self._pos = layout[batch.BodyFields.POSITION][0]
-        self._vel = layout[batch.BodyFields.VELOCITY][0]
-        self._stride = layout.float_stride
         self._buf = batch.Buffer()
         self._force = np.zeros(2 * self._records)
         self._force_buf = batch.Buffer()
         self._force_buf.set_float_buf(self._force)
 
+    def _read(self, fields) -> list[np.ndarray]:
+        """Copies of the given fields of every module, in module order and field order."""
+        self._buf.clear()
+        batch.get_space_bodies(self.space, fields, self._buf)
+        stride, columns = _layout(fields)
+        rec = np.frombuffer(self._buf.float_buf(), dtype=np.float64)
+        rec = rec.reshape(self._records, stride)[self._order]
+        return [rec[:, start:start + width].copy() for start, width in columns]
+
     def state(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(positions (n, 2), velocities (n, 2), angles (n,)) in module order, copies."""
-        self._buf.clear()
-        batch.get_space_bodies(self.space, self._STATE, self._buf)
-        rec = np.frombuffer(self._buf.float_buf(), dtype=np.float64).reshape(self._records,
-                                                                              self._stride)
-        rec = rec[self._order]
-        return (rec[:, self._pos:self._pos + 2].copy(), rec[:, self._vel:self._vel + 2].copy(),
-                rec[:, self._angle].copy())
+        positions, velocities, angles = self._read(self._STATE)
+        return positions, velocities, angles[:, 0]
+
+    def motion(self) -> tuple[np.ndarray, np.ndarray]:
+        """(positions, velocities): what the thrust control reads every substep."""
+        positions, velocities = self._read(self._MOTION)
+        return positions, velocities
 
     def set_forces(self, force: np.ndarray) -> None:
         """Apply `force` (n, 2, module order) for the next substep (Pymunk clears it after)."""

@@ -3,11 +3,11 @@
 A control step follows the lattice's order (`physswarm.lattice`): dormant random walk, light,
 token exchange, revival, moves, dormancy. Moves run in `move_rounds` rounds of
 ``substeps / move_rounds`` Pymunk substeps. At the start of a round every module that has not
-yet had its chance this step competes for one: in repeated passes, a module decides when its
-fresh random draw is the lowest among the still-undecided modules within two faces (the
-exclusion distance) and none within two faces is moving. A module that decides to stay is done
-at once; a mover blocks its two-face neighbourhood until it arrives, and every move (with its
-drive back, if abandoned) ends with its round. Decisions are taken on the view as it was at the
+yet had its chance this step competes for one (`physswarm.physics.contention`): a module
+decides when its fresh random draw is the lowest among the still-undecided modules within two
+faces (the exclusion distance) and none within two faces is moving. A module that decides to
+stay is done at once; a mover blocks its two-face neighbourhood until it arrives, and every
+move (with its drive back, if abandoned) ends with its round. Decisions are taken on the view as it was at the
 start of the round, which no module moving at the time can have changed. No module IDs enter
 any decision: contention is settled by the draws alone.
 
@@ -22,12 +22,13 @@ from __future__ import annotations
 from dataclasses import dataclass, replace
 
 import numpy as np
-from scipy.spatial import cKDTree
 
 from physswarm.hexgrid import HexGrid
 from physswarm.lattice import start_cells
+from physswarm.physics.contention import neighbour_lists, take_turns
 from physswarm.physics.joints import Bonds
-from physswarm.physics.motion import Drive, Moves, walk_forces
+from physswarm.physics.motion import Drive, Moves
+from physswarm.physics.neighbours import Grid, pairs_near
 from physswarm.physics.sensing import Geometry, Sensed, sense, sense_light, subview
 from physswarm.physics.space import Bodies, arena_bounds, build_space
 from physswarm.snapshot import Scene, Snapshot
@@ -179,36 +180,29 @@ class PhysicsSubstrate:
 
     def _start_moves(self, waiting: np.ndarray, noise: np.ndarray, rng: np.random.Generator
                      ) -> int:
-        """Let waiting modules decide, locally one at a time; start the moves. Returns count."""
+        """Let waiting modules decide, locally one at a time; start the moves. Returns count.
+
+        Every waiting module with no mover within two faces draws a number; one decides when
+        its draw is the lowest of the still-undecided ones within two faces. A decision reads
+        only the module's view at the start of the round, so each is computed once here, and
+        the passes of that local protocol reduce to one scan in draw order (`take_turns`).
+        """
         near = self.sensed.near
-        # directed two-face pairs, grouped by their first module (for reduceat)
-        a, b = np.concatenate([near[:, 0], near[:, 1]]), np.concatenate([near[:, 1], near[:, 0]])
-        order = np.argsort(a, kind="stable")
-        a, b = a[order], b[order]
-        owners, first = np.unique(a, return_index=True)
-        free = np.ones(self.n_modules, dtype=bool)
-        free[a[self.moves.moving[b]]] = False
-        free &= ~self.moves.moving
+        starts, others = neighbour_lists(near, self.n_modules)
+        eligible = waiting & ~self.moves.moving
+        eligible[near[:, 0][self.moves.moving[near[:, 1]]]] = False
+        eligible[near[:, 1][self.moves.moving[near[:, 0]]]] = False
         draw = rng.random(self.n_modules)
-        eligible = waiting & free
-        view = self.view(np.arange(self.n_modules))
-        started = 0
-        while eligible.any():
-            rival = np.full(self.n_modules, np.inf)  # lowest draw of an eligible module near
-            if a.size:
-                rival[owners] = np.minimum.reduceat(np.where(eligible[b], draw[b], np.inf), first)
-            rows = np.flatnonzero(eligible & (draw < rival))
-            faces = self.controller.moves(subview(view, rows), self.potential, noise[rows])
-            waiting[rows] = eligible[rows] = False
-            go = faces >= 0
-            movers, faces = rows[go], faces[go]
-            if movers.size:
-                self._begin(movers, faces)
-                is_mover = np.zeros(self.n_modules, dtype=bool)
-                is_mover[movers] = True
-                eligible[a[is_mover[b]]] = False
-                started += movers.size
-        return started
+        rows = np.flatnonzero(eligible)
+        wants = np.full(self.n_modules, -1, dtype=np.int64)
+        wants[rows] = self.controller.moves(self.view(rows), self.potential, noise[rows])
+        decided = take_turns(np.argsort(draw, kind="stable"), starts, others, eligible,
+                             wants >= 0)
+        waiting[decided] = False
+        movers = decided[wants[decided] >= 0]
+        if movers.size:
+            self._begin(movers, wants[movers])
+        return int(movers.size)
 
     def _begin(self, movers: np.ndarray, faces: np.ndarray) -> None:
         """Turn chosen faces into moves: keep the pivot (and flanker) bonds, release the rest."""
@@ -240,15 +234,15 @@ class PhysicsSubstrate:
         self._sense()
 
     def _substep(self) -> None:
-        pos, vel, _ = self.bodies.state()
-        self._settle(self.moves.arrivals(pos, vel), pos)
+        pos, vel = self.bodies.motion()
+        arrived, movers, thrust = self.moves.advance(pos, vel)
+        self._settle(arrived, pos)
         force = np.zeros_like(pos)
-        movers, thrust = self.moves.forces(pos, vel)
         force[movers] = thrust
         walkers = self._walkers
         if walkers.size:
-            force[walkers] = walk_forces(self.moves.drive, self.walk_target[walkers],
-                                         pos[walkers], vel[walkers])
+            force[walkers] = self.moves.drive.towards(self.walk_target[walkers], pos[walkers],
+                                                      vel[walkers])
         self.bonds.break_overloaded(pos)
         self.bodies.set_forces(force)
         self.space.step(self.params.dt)
@@ -261,19 +255,15 @@ class PhysicsSubstrate:
         if modules.size == 0:
             return
         self.moves.stop(modules)
-        d = np.linalg.norm(pos[modules, None, :] - pos[None, :, :], axis=2)
-        partner = self.active[None, :] & ~self.moves.moving[None, :] & (d <= self.geo.latch)
-        partner[np.arange(modules.size), modules] = False
-        i, j = np.nonzero(partner & self.active[modules, None])
-        self.bonds.add(np.stack([modules[i], j], axis=1))
+        modules = modules[self.active[modules]]
+        self.bonds.add(pairs_near(modules, pos, self.active & ~self.moves.moving, self.geo.latch))
 
     def _overlap(self, pos: np.ndarray) -> float:
         """Deepest overlap of two modules, in diameters."""
-        pairs = cKDTree(pos).query_pairs(self.geo.contact, output_type="ndarray")
-        if len(pairs) == 0:
+        _, squared = Grid.build(pos, self.geo.contact).pairs_within(self.geo.contact)
+        if squared.size == 0:
             return 0.0
-        d = np.linalg.norm(pos[pairs[:, 0]] - pos[pairs[:, 1]], axis=1)
-        return float((self.geo.contact - d).max() / self.geo.contact)
+        return float((self.geo.contact - np.sqrt(squared.min())) / self.geo.contact)
 
     # --- what the outside world sees ----------------------------------------------------------
 

@@ -1,0 +1,157 @@
+"""Who is near whom: fixed-radius neighbour queries, most on a uniform cell grid.
+
+Sensing asks two questions of the module centres every move round: which pairs are within a
+radius (contacts, latching, the two-face neighbourhood) and whether any centre lies near a
+point (does a slot fit). Modules are disks of one size at most one layer deep, so a grid of
+cells one query radius wide holds a handful of centres per cell and each query reads the 3 x 3
+cells around it: compiled, it answers several times faster than a k-d tree, in a fixed order.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numba
+import numpy as np
+
+
+@dataclass(frozen=True)
+class Grid:
+    """Centres binned into square cells of side `cell` (module indices sorted by cell)."""
+
+    points: np.ndarray  # (n, 2) the centres
+    cell: float
+    origin: np.ndarray  # (2,) lower-left corner of cell (0, 0)
+    shape: tuple[int, int]  # cells along x, y
+    members: np.ndarray  # (n,) module indices, by cell
+    starts: np.ndarray  # (cells + 1,) members[starts[c]:starts[c + 1]] are in cell c
+
+    @classmethod
+    def build(cls, points: np.ndarray, cell: float) -> "Grid":
+        points = np.ascontiguousarray(points, dtype=np.float64)
+        origin = points.min(axis=0) if len(points) else np.zeros(2)
+        span = (points.max(axis=0) - origin) if len(points) else np.zeros(2)
+        shape = tuple(int(s) for s in np.floor(span / cell).astype(np.int64) + 1)
+        code = _cell_codes(points, origin, cell, shape[0])
+        members = np.argsort(code, kind="stable")
+        starts = np.zeros(shape[0] * shape[1] + 1, dtype=np.int64)
+        np.cumsum(np.bincount(code, minlength=shape[0] * shape[1]), out=starts[1:])
+        return cls(points, cell, origin, shape, members, starts)
+
+    def pairs_within(self, radius: float) -> tuple[np.ndarray, np.ndarray]:
+        """(pairs (K, 2) with i < j, squared distances (K,)) of the centres at most `radius`
+        apart (radius at most the cell side), in a fixed order (by cell)."""
+        assert radius <= self.cell
+        return _pairs_within(self.points[self.members], self.members, self.starts,
+                             self.shape[0], self.shape[1], radius * radius)
+
+    def any_within(self, queries: np.ndarray, radius: float) -> np.ndarray:
+        """(m,) is any centre closer than `radius` (at most the cell side) to each query point?"""
+        assert radius <= self.cell
+        return _any_within(np.ascontiguousarray(queries, dtype=np.float64), self.points,
+                           self.origin, self.cell, self.shape[0], self.shape[1], self.members,
+                           self.starts, radius * radius)
+
+
+@numba.njit(cache=True)
+def _cell_codes(points, origin, cell, nx):
+    code = np.empty(points.shape[0], dtype=np.int64)
+    for i in range(points.shape[0]):
+        cx = int((points[i, 0] - origin[0]) / cell)
+        cy = int((points[i, 1] - origin[1]) / cell)
+        code[i] = cy * nx + cx
+    return code
+
+
+@numba.njit(cache=True)
+def _pairs_within(ordered, members, starts, nx, ny, squared_radius):
+    """`Grid.pairs_within` on the centres `ordered` by cell."""
+    empty = np.empty((0, 2), dtype=np.int64)
+    count = _scan_pairs(ordered, members, starts, nx, ny, squared_radius, empty, np.empty(0),
+                        False)
+    pairs, squared = np.empty((count, 2), dtype=np.int64), np.empty(count)
+    _scan_pairs(ordered, members, starts, nx, ny, squared_radius, pairs, squared, True)
+    return pairs, squared
+
+
+#: The cells after a cell (dx, dy) whose pairs with it are its to report, so each pair is once.
+_FORWARD = np.array([[1, 0], [-1, 1], [0, 1], [1, 1]])
+
+
+@numba.njit(cache=True)
+def _scan_pairs(ordered, members, starts, nx, ny, squared_radius, pairs, squared, fill):
+    """Counts the pairs within the radius; with `fill`, also writes them out."""
+    k = 0
+    for cy in range(ny):
+        for cx in range(nx):
+            c = cy * nx + cx
+            for a in range(starts[c], starts[c + 1]):
+                # the rest of its own cell, then the forward cells
+                for b in range(a + 1, starts[c + 1]):
+                    k = _pair(ordered, members, a, b, squared_radius, pairs, squared, fill, k)
+                for f in range(_FORWARD.shape[0]):
+                    x, y = cx + _FORWARD[f, 0], cy + _FORWARD[f, 1]
+                    if 0 <= x < nx and y < ny:
+                        d = y * nx + x
+                        for b in range(starts[d], starts[d + 1]):
+                            k = _pair(ordered, members, a, b, squared_radius, pairs, squared,
+                                      fill, k)
+    return k
+
+
+@numba.njit(cache=True, inline="always")
+def _pair(ordered, members, a, b, squared_radius, pairs, squared, fill, k):
+    dx = ordered[b, 0] - ordered[a, 0]
+    dy = ordered[b, 1] - ordered[a, 1]
+    d2 = dx * dx + dy * dy
+    if d2 > squared_radius:
+        return k
+    if fill:
+        i, j = members[a], members[b]
+        pairs[k, 0], pairs[k, 1] = min(i, j), max(i, j)
+        squared[k] = d2
+    return k + 1
+
+
+@numba.njit(cache=True)
+def _any_within(queries, points, origin, cell, nx, ny, members, starts, squared_radius):
+    hit = np.zeros(queries.shape[0], dtype=np.bool_)
+    for q in range(queries.shape[0]):
+        cx = int(np.floor((queries[q, 0] - origin[0]) / cell))
+        cy = int(np.floor((queries[q, 1] - origin[1]) / cell))
+        for y in range(max(cy - 1, 0), min(cy + 2, ny)):
+            for x in range(max(cx - 1, 0), min(cx + 2, nx)):
+                c = y * nx + x
+                for m in range(starts[c], starts[c + 1]):
+                    j = members[m]
+                    dx = points[j, 0] - queries[q, 0]
+                    dy = points[j, 1] - queries[q, 1]
+                    if dx * dx + dy * dy < squared_radius:
+                        hit[q] = True
+                        break
+                if hit[q]:
+                    break
+            if hit[q]:
+                break
+    return hit
+
+
+@numba.njit(cache=True)
+def pairs_near(modules, points, candidate, radius):
+    """(K, 2) pairs (module, other) of each of `modules` with every `candidate` centre within
+    `radius` of it (itself excluded): a direct scan, for the few modules that arrive at once."""
+    count = 0
+    found = np.empty((modules.size * 8, 2), dtype=np.int64)
+    for m in modules:
+        for j in range(points.shape[0]):
+            if j == m or not candidate[j]:
+                continue
+            dx, dy = points[j, 0] - points[m, 0], points[j, 1] - points[m, 1]
+            if dx * dx + dy * dy <= radius * radius:
+                if count == found.shape[0]:
+                    grown = np.empty((2 * count, 2), dtype=np.int64)
+                    grown[:count] = found
+                    found = grown
+                found[count, 0], found[count, 1] = m, j
+                count += 1
+    return found[:count]
