@@ -189,6 +189,25 @@ def test_movers_start_two_faces_apart():
         assert d.min() >= EXCLUSION * 1.0 - 1e-9
 
 
+def test_a_revived_module_is_seen_by_its_neighbours_before_they_move():
+    """A dormant module between two active ones revives; the views the move decisions read
+    that same step show it on their faces (a stale view would let them walk off it)."""
+    sub = _placed([[10, 10], [11, 10], [12, 10]], active=[True, False, True])
+    views = []
+    moves = sub.controller.moves
+
+    def recording(view, potential, noise):
+        views.append(view)
+        return moves(view, potential, noise)
+
+    sub.controller.moves = recording
+    sub.step(np.random.default_rng(0))
+    assert sub.active.all()
+    first = views[0]
+    for end in (0, 2):
+        assert 1 in first.neighbour[list(first.rows).index(end)]
+
+
 def test_two_processes_give_identical_outputs(tmp_path):
     outputs = []
     for k in range(2):

@@ -155,6 +155,10 @@ class PhysicsSubstrate:
             revived = dormant[ctl.revives(self.view(dormant))]
             self.active[revived] = True  # potential 0 until the next exchange: it stays put
             self.walk_target[revived] = np.nan
+            if revived.size:
+                # Its neighbours see it as active from now on, as on the lattice: a module
+                # beside it must not move off as if it were not there.
+                self._sense()
         self._walkers = np.flatnonzero(~np.isnan(self.walk_target[:, 0]))
         noise = ctl.draw_move_noise(rng, self.n_modules)
         waiting = self.active & ~self.moves.moving  # who still has this step's chance to move
