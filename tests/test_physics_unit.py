@@ -189,23 +189,42 @@ def test_movers_start_two_faces_apart():
         assert d.min() >= EXCLUSION * 1.0 - 1e-9
 
 
-def test_a_revived_module_is_seen_by_its_neighbours_before_they_move():
-    """A dormant module between two active ones revives; the views the move decisions read
-    that same step show it on their faces (a stale view would let them walk off it)."""
-    sub = _placed([[10, 10], [11, 10], [12, 10]], active=[True, False, True])
-    views = []
-    moves = sub.controller.moves
+def test_revival_reads_the_view_after_the_dormant_walk():
+    """A dormant module touching a lone active one walks first and is revived only if it still
+    touches it after the walk (the lattice's order: walk, then revival). Checked before the
+    walk, it would be revived in place every time and never walk away."""
+    touch = worlds.load("aggregate").params["touch_distance"]
+    walked_away = 0
+    for seed in range(8):
+        sub = _placed([[10, 10], [11, 10]], active=[True, False])
+        sub.step(np.random.default_rng(seed))
+        touching = np.linalg.norm(sub.positions[1] - sub.positions[0]) <= touch + 1e-6
+        assert sub.active[1] == touching
+        walked_away += int(not touching)
+    assert walked_away >= 4  # most of its empty faces lead away from its only neighbour
 
-    def recording(view, potential, noise):
-        views.append(view)
-        return moves(view, potential, noise)
 
-    sub.controller.moves = recording
-    sub.step(np.random.default_rng(0))
-    assert sub.active.all()
-    first = views[0]
-    for end in (0, 2):
-        assert 1 in first.neighbour[list(first.rows).index(end)]
+def test_a_revived_module_is_seen_as_active_by_the_next_round():
+    """Between two active modules a dormant one walks, touches at least one of them still and
+    is revived; the second round's decisions read a view that shows it on their faces."""
+    for seed in range(4):
+        sub = _placed([[10, 10], [11, 10], [12, 10]], active=[True, False, True])
+        rounds = []
+        start_moves = sub._start_moves
+
+        def recording(waiting, noise, rng):
+            rounds.append((sub.active.copy(), sub.sensed.view.neighbour.copy(),
+                           sub.positions.copy()))
+            return start_moves(waiting, noise, rng)
+
+        sub._start_moves = recording
+        sub.step(np.random.default_rng(seed))
+        active, neighbour, pos = rounds[1]
+        assert active.all()
+        touched = [end for end in (0, 2) if np.linalg.norm(pos[end] - pos[1]) <= 1.05]
+        assert touched
+        for end in touched:
+            assert 1 in neighbour[end]
 
 
 def test_two_processes_give_identical_outputs(tmp_path):

@@ -1,15 +1,17 @@
 """The continuous substrate: one control step of the Turing controller on Pymunk disks.
 
 A control step follows the lattice's order (`physswarm.lattice`): dormant random walk, light,
-token exchange, revival, moves, dormancy. Moves run in `move_rounds` rounds of
-``substeps / move_rounds`` Pymunk substeps. At the start of a round every module that has not
-yet had its chance this step competes for one (`physswarm.physics.contention`): a module
-decides when its fresh random draw is the lowest among the still-undecided modules within two
-faces (the exclusion distance) and none within two faces is moving. A module that decides to
-stay is done at once; a mover blocks its two-face neighbourhood until it arrives, and every
-move (with its drive back, if abandoned) ends with its round. Decisions are taken on the view as it was at the
-start of the round, which no module moving at the time can have changed. No module IDs enter
-any decision: contention is settled by the draws alone.
+token exchange, revival, moves, dormancy, except that the walk is physical: dormant modules
+walk during the first move round, and revival is checked at its end. Moves run in
+`move_rounds` rounds of ``substeps / move_rounds`` Pymunk substeps. At the start of a round
+every module that has not yet had its chance this step competes for one
+(`physswarm.physics.contention`): a module decides when its fresh random draw is the lowest
+among the still-undecided modules within two faces (the exclusion distance) and none within
+two faces is moving. A module that decides to stay is done at once; a mover blocks its
+two-face neighbourhood until it arrives, and every move (with its drive back, if abandoned)
+ends with its round. Decisions are taken on the view as it was at the start of the round,
+which no module moving at the time can have changed. No module IDs enter any decision:
+contention is settled by the draws alone.
 
 Measured finding: on disks the world's guard should be ``guard = "every"`` (the link-aware
 guard at every neighbour count). With the program's guard (2-3 neighbours only) a module with
@@ -106,7 +108,10 @@ class PhysicsSubstrate:
         self.potential = np.zeros(n)
         self.light_dir = np.zeros((n, 2))
         self.light_code = np.zeros(n, dtype=np.int8)
-        self.walk_target = np.full((n, 2), np.nan)  # dormant walk goal this step (nan: none)
+        # dormant walk goal this step (nan: none), relative to the pivot it walks round, so
+        # that a free module it nudges on the way does not leave it out of touch
+        self.walk_target = np.full((n, 2), np.nan)
+        self.walk_pivot = np.full(n, -1, dtype=np.int64)  # -1: a step into the open
         self._walkers = np.zeros(0, dtype=np.int64)  # modules with a walk goal
         self.moved = 0
         self.measure_overlap = False  # set True to track the deepest overlap at any substep
@@ -142,30 +147,28 @@ class PhysicsSubstrate:
         ctl, prm = self.controller, self.params
         dormant = np.flatnonzero(~self.active)
         self.walk_target[:] = np.nan
+        self.walk_pivot[:] = -1
         if dormant.size:
             picks = ctl.draw_uniform(rng, self.n_modules)
             faces = ctl.dormant_steps(self.view(dormant), picks[dormant])
             walks = faces >= 0
-            self.walk_target[dormant[walks]] = self.sensed.slots[dormant[walks], faces[walks]]
+            walkers, faces = dormant[walks], faces[walks]
+            pivot, _ = self._beside(walkers, faces)
+            self.walk_pivot[walkers] = pivot
+            self.walk_target[walkers] = (self.sensed.slots[walkers, faces]
+                                         - np.where(pivot[:, None] >= 0, self.positions[pivot], 0))
         self.light_dir, self.light_code = sense_light(self.source, self.positions, self.angles,
                                                       np.flatnonzero(self.active), self.geo)
         active = np.flatnonzero(self.active)
         self.potential = ctl.potentials(self.view(active), self.n_modules, rng)
-        if dormant.size:
-            revived = dormant[ctl.revives(self.view(dormant))]
-            self.active[revived] = True  # potential 0 until the next exchange: it stays put
-            self.walk_target[revived] = np.nan
-            if revived.size:
-                # Its neighbours see it as active from now on, as on the lattice: a module
-                # beside it must not move off as if it were not there.
-                self._sense()
         self._walkers = np.flatnonzero(~np.isnan(self.walk_target[:, 0]))
         noise = ctl.draw_move_noise(rng, self.n_modules)
         waiting = self.active & ~self.moves.moving  # who still has this step's chance to move
         self.moved = 0
         per_round = prm.substeps // prm.move_rounds
+        fresh = True  # the view was sensed from the bodies as they are now
         for round_ in range(prm.move_rounds):
-            if round_:
+            if not fresh:
                 self._sense()
             self.bonds.add(self.sensed.latchable)
             self.moved += self._start_moves(waiting, noise, rng)
@@ -174,6 +177,11 @@ class PhysicsSubstrate:
             # Every move ends with its round: a return still under way stops where it is, so
             # a control step ends with no module driving into another.
             self._settle(np.flatnonzero(self.moves.moving), self.bodies.state()[0])
+            fresh = False
+            if round_ == 0 and dormant.size:
+                self._revive(dormant)  # senses afresh
+                fresh = True
+        active = np.flatnonzero(self.active)
         active = np.flatnonzero(self.active)
         sleepers = active[ctl.goes_dormant(self.potential[active], rng)]
         self.active[sleepers] = False
@@ -181,6 +189,22 @@ class PhysicsSubstrate:
         self.bonds.release(sleepers)
         self.moves.stop(sleepers)
         self._sense()
+
+    def _revive(self, dormant: np.ndarray) -> None:
+        """Revival, once the first round has carried the dormant walk out: the lattice walks,
+        then revives what touches an active module, then moves. Checked before the walk, a
+        module that has just gone dormant would be revived where it stood, still holding
+        together the neck it was in (on disks 86% of revivals were within 0.1 diameters of
+        where the module went dormant, 5% on the lattice), and groups would hardly split.
+        A revived module took no part in this step's exchange (potential 0: it stays put);
+        the next round's decisions see it as active."""
+        self._sense()
+        revived = dormant[self.controller.revives(self.view(dormant))]
+        if revived.size:
+            self.active[revived] = True
+            self.walk_target[revived] = np.nan
+            self._walkers = np.flatnonzero(~np.isnan(self.walk_target[:, 0]))
+            self._sense()
 
     def _start_moves(self, waiting: np.ndarray, noise: np.ndarray, rng: np.random.Generator
                      ) -> int:
@@ -210,16 +234,21 @@ class PhysicsSubstrate:
 
     def _begin(self, movers: np.ndarray, faces: np.ndarray) -> None:
         """Turn chosen faces into moves: keep the pivot (and flanker) bonds, release the rest."""
-        nb = self.sensed.view.neighbour[movers]
-        left = nb[np.arange(movers.size), (faces - 1) % FACES]
-        right = nb[np.arange(movers.size), (faces + 1) % FACES]
-        pivot = np.where(left >= 0, left, right)
-        flank = np.where((left >= 0) & (right >= 0), right, -1)
+        pivot, flank = self._beside(movers, faces)
         keep = np.stack([pivot, flank], axis=1)
         self.bonds.add(np.concatenate([np.stack([movers, pivot], 1),
                                        np.stack([movers, flank], 1)[flank >= 0]]))
         self.bonds.release(movers, keep_partner=keep)
         self.moves.start(movers, pivot, flank, self.sensed.slots[movers, faces], self.positions)
+
+    def _beside(self, modules: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(pivot, flank) of each module's face: the active neighbour on a face beside it
+        (-1: none), and the one on the other side if both are occupied (-1 otherwise)."""
+        nb = self.sensed.view.neighbour[modules]
+        left = nb[np.arange(modules.size), (faces - 1) % FACES]
+        right = nb[np.arange(modules.size), (faces + 1) % FACES]
+        pivot = np.where(left >= 0, left, right)
+        return pivot, np.where((left >= 0) & (right >= 0), right, -1)
 
     def command_move(self, module: int, face: int) -> bool:
         """Start a move of `module` through `face` as if its controller chose it, if the face is
@@ -245,8 +274,9 @@ class PhysicsSubstrate:
         force[movers] = thrust
         walkers = self._walkers
         if walkers.size:
-            force[walkers] = self.moves.drive.towards(self.walk_target[walkers], pos[walkers],
-                                                      vel[walkers])
+            pivot = self.walk_pivot[walkers]
+            goal = self.walk_target[walkers] + np.where(pivot[:, None] >= 0, pos[pivot], 0.0)
+            force[walkers] = self.moves.drive.towards(goal, pos[walkers], vel[walkers])
         self.bonds.break_overloaded(pos)
         self.bodies.set_forces(force)
         self.space.step(self.params.dt)
