@@ -114,7 +114,7 @@ def test_reduced_group_passes_the_wall_opening(world, R, steps):
 
 
 @pytest.mark.skipif(not os.environ.get("PHYSSWARM_SLOW"),
-                    reason="full size, about 10 minutes: set PHYSSWARM_SLOW=1 to run")
+                    reason="full size, about 8 minutes: set PHYSSWARM_SLOW=1 to run")
 @pytest.mark.parametrize("world", ["wall_gap5", "wall_gap3"])
 def test_group_passes_the_wall_opening(world):
     """Full size (89 modules, 10,000 control steps at most): a reduced arena would change how
