@@ -21,7 +21,6 @@ import numba
 import numpy as np
 
 from physswarm import light as lightlib
-from physswarm.physics.joints import member
 from physswarm.physics.neighbours import Grid
 from physswarm.view import FACES, LIGHT_LIT, LIGHT_NONE, LIGHT_SHADOWED, FaceView
 
@@ -53,6 +52,21 @@ class Sensed:
     seen: np.ndarray  # (E, 2) active pairs i < j that see each other (touching or bonded)
     latchable: np.ndarray  # (L, 2) active pairs within latch distance, i < j
     near: np.ndarray  # (K, 2) pairs within the exclusion distance, i < j (`Grid` order)
+
+
+@numba.njit(cache=True)
+def see_each_other(neighbour, seen_keys, n):
+    """(n, 6): do the neighbours on faces k and k + 1 see each other (their pair key
+    i * n + j, i < j, is among the sorted `seen_keys`)?"""
+    linked = np.zeros(neighbour.shape, dtype=np.bool_)
+    for i in range(neighbour.shape[0]):
+        for k in range(6):
+            a, b = neighbour[i, k], neighbour[i, (k + 1) % 6]
+            if a >= 0 and b >= 0:
+                key = min(a, b) * n + max(a, b)
+                at = np.searchsorted(seen_keys, key)
+                linked[i, k] = at < seen_keys.size and seen_keys[at] == key
+    return linked
 
 
 @numba.njit(cache=True)
@@ -176,10 +190,7 @@ def sense(positions: np.ndarray, angles: np.ndarray, active: np.ndarray, bonds, 
     blocked = dormant_there | wall | crowded  # all on empty faces
 
     seen = close[seen_mask]
-    seen_keys = seen[:, 0] * n + seen[:, 1]
-    a, b = neighbour, np.roll(neighbour, -1, axis=1)
-    lo, hi = np.minimum(a, b), np.maximum(a, b)
-    linked = (a >= 0) & (b >= 0) & member(lo * n + hi, seen_keys)  # seen is sorted
+    linked = see_each_other(neighbour, seen[:, 0] * n + seen[:, 1], n)  # seen is sorted
     # the lattice's scan order: rows bottom to top, left to right within a row
     rank = np.empty(n, dtype=np.int64)
     row = np.round(positions[:, 1] / (geo.contact * np.sqrt(3) / 2))
