@@ -146,17 +146,7 @@ class PhysicsSubstrate:
     def step(self, rng: np.random.Generator) -> None:
         ctl, prm = self.controller, self.params
         dormant = np.flatnonzero(~self.active)
-        self.walk_target[:] = np.nan
-        self.walk_pivot[:] = -1
-        if dormant.size:
-            picks = ctl.draw_uniform(rng, self.n_modules)
-            faces = ctl.dormant_steps(self.view(dormant), picks[dormant])
-            walks = faces >= 0
-            walkers, faces = dormant[walks], faces[walks]
-            pivot, _ = self._beside(walkers, faces)
-            self.walk_pivot[walkers] = pivot
-            self.walk_target[walkers] = (self.sensed.slots[walkers, faces]
-                                         - np.where(pivot[:, None] >= 0, self.positions[pivot], 0))
+        self._plan_walks(dormant, rng)
         self.light_dir, self.light_code = sense_light(self.source, self.positions, self.angles,
                                                       np.flatnonzero(self.active), self.geo)
         active = np.flatnonzero(self.active)
@@ -182,13 +172,27 @@ class PhysicsSubstrate:
                 self._revive(dormant)  # senses afresh
                 fresh = True
         active = np.flatnonzero(self.active)
-        active = np.flatnonzero(self.active)
         sleepers = active[ctl.goes_dormant(self.potential[active], rng)]
         self.active[sleepers] = False
         self.potential[sleepers] = 0.0
         self.bonds.release(sleepers)
         self.moves.stop(sleepers)
         self._sense()
+
+    def _plan_walks(self, dormant: np.ndarray, rng: np.random.Generator) -> None:
+        """Each dormant module's walk this step: the slot of the face its controller picks,
+        held relative to the neighbour beside that face (if any)."""
+        self.walk_target[:] = np.nan
+        self.walk_pivot[:] = -1
+        if dormant.size == 0:
+            return
+        picks = self.controller.draw_uniform(rng, self.n_modules)
+        faces = self.controller.dormant_steps(self.view(dormant), picks[dormant])
+        walkers, faces = dormant[faces >= 0], faces[faces >= 0]
+        pivot, _ = self._beside(walkers, faces)
+        self.walk_pivot[walkers] = pivot
+        self.walk_target[walkers] = (self.sensed.slots[walkers, faces]
+                                     - np.where(pivot[:, None] >= 0, self.positions[pivot], 0.0))
 
     def _revive(self, dormant: np.ndarray) -> None:
         """Revival, once the first round has carried the dormant walk out: the lattice walks,
