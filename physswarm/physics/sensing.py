@@ -52,6 +52,8 @@ class Sensed:
     seen: np.ndarray  # (E, 2) active pairs i < j that see each other (touching or bonded)
     latchable: np.ndarray  # (L, 2) active pairs within latch distance, i < j
     near: np.ndarray  # (K, 2) pairs within the exclusion distance, i < j (`Grid` order)
+    pivot: np.ndarray  # (n, 6) active neighbour on a face beside each face (face k-1 first; -1)
+    flank: np.ndarray  # (n, 6) the one on face k+1 where both beside face k are occupied (-1)
 
 
 @numba.njit(cache=True)
@@ -168,17 +170,18 @@ def sense(positions: np.ndarray, angles: np.ndarray, active: np.ndarray, bonds, 
     face_dir = np.stack([np.cos(face_angle), np.sin(face_angle)], axis=-1)  # (n, 6, 2)
     slots = positions[:, None, :] + geo.contact * face_dir
     left, right = np.roll(neighbour, 1, axis=1), np.roll(neighbour, -1, axis=1)  # faces k-1, k+1
+    pivot = np.where(left >= 0, left, right)
+    flank = np.where((left >= 0) & (right >= 0), right, -1)
     mod, fc = np.nonzero(~occupied)
     own, out = positions[mod], face_dir[mod, fc]
-    lft, rgt = left[mod, fc], right[mod, fc]
-    pivot = np.where(lft >= 0, lft, rgt)
-    flanked = (lft >= 0) & (rgt >= 0)
-    single = (pivot >= 0) & ~flanked
+    piv, flk = pivot[mod, fc], flank[mod, fc]
+    flanked = flk >= 0
+    single = (piv >= 0) & ~flanked
     # touching the module and its pivot: the intersection on the face's side
-    around = far_intersection(own, positions[np.maximum(pivot, 0)], own - 2 * geo.contact * out,
+    around = far_intersection(own, positions[np.maximum(piv, 0)], own - 2 * geo.contact * out,
                                geo.contact)
     # touching both flankers, on the side away from the module
-    beside = far_intersection(positions[np.maximum(lft, 0)], positions[np.maximum(rgt, 0)], own,
+    beside = far_intersection(positions[np.maximum(piv, 0)], positions[np.maximum(flk, 0)], own,
                                geo.contact)
     empty_slots = np.where(single[:, None], around,
                            np.where(flanked[:, None], beside, slots[mod, fc]))
@@ -198,7 +201,8 @@ def sense(positions: np.ndarray, angles: np.ndarray, active: np.ndarray, bonds, 
     view = FaceView(rows=np.arange(n), neighbour=neighbour, blocked=blocked, wall=wall,
                     linked=linked, light_dir=np.zeros((n, 2)), light=np.zeros(n, np.int8),
                     scan_rank=rank)
-    return Sensed(view=view, slots=slots, seen=seen, latchable=latchable, near=near)
+    return Sensed(view=view, slots=slots, seen=seen, latchable=latchable, near=near,
+                  pivot=pivot, flank=flank)
 
 
 def sense_light(source, positions: np.ndarray, angles: np.ndarray, rows: np.ndarray,

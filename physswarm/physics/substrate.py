@@ -189,7 +189,7 @@ class PhysicsSubstrate:
         picks = self.controller.draw_uniform(rng, self.n_modules)
         faces = self.controller.dormant_steps(self.view(dormant), picks[dormant])
         walkers, faces = dormant[faces >= 0], faces[faces >= 0]
-        pivot, _ = self._beside(walkers, faces)
+        pivot = self.sensed.pivot[walkers, faces]
         self.walk_pivot[walkers] = pivot
         self.walk_target[walkers] = (self.sensed.slots[walkers, faces]
                                      - np.where(pivot[:, None] >= 0, self.positions[pivot], 0.0))
@@ -238,21 +238,12 @@ class PhysicsSubstrate:
 
     def _begin(self, movers: np.ndarray, faces: np.ndarray) -> None:
         """Turn chosen faces into moves: keep the pivot (and flanker) bonds, release the rest."""
-        pivot, flank = self._beside(movers, faces)
+        pivot, flank = self.sensed.pivot[movers, faces], self.sensed.flank[movers, faces]
         keep = np.stack([pivot, flank], axis=1)
         self.bonds.add(np.concatenate([np.stack([movers, pivot], 1),
                                        np.stack([movers, flank], 1)[flank >= 0]]))
         self.bonds.release(movers, keep_partner=keep)
         self.moves.start(movers, pivot, flank, self.sensed.slots[movers, faces], self.positions)
-
-    def _beside(self, modules: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(pivot, flank) of each module's face: the active neighbour on a face beside it
-        (-1: none), and the one on the other side if both are occupied (-1 otherwise)."""
-        nb = self.sensed.view.neighbour[modules]
-        left = nb[np.arange(modules.size), (faces - 1) % FACES]
-        right = nb[np.arange(modules.size), (faces + 1) % FACES]
-        pivot = np.where(left >= 0, left, right)
-        return pivot, np.where((left >= 0) & (right >= 0), right, -1)
 
     def command_move(self, module: int, face: int) -> bool:
         """Start a move of `module` through `face` as if its controller chose it, if the face is
