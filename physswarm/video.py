@@ -13,6 +13,7 @@ import signal
 import subprocess
 import sys
 import tempfile
+import threading
 from contextlib import contextmanager
 from functools import lru_cache
 from pathlib import Path
@@ -81,15 +82,24 @@ def resolve_codec(name: str = "auto") -> str:
 @contextmanager
 def _sigint_deferred():
     """Hold Ctrl-C back until the block is done: a frame half-sent to ffmpeg would shift every
-    later byte, garbling the frame that `close()` still adds."""
-    if not hasattr(signal, "pthread_sigmask"):
-        yield
+    later byte, garbling the frame that `close()` still adds, and a frame sent but not counted
+    would be added twice. The Ctrl-C is only noted here and raised at the end. (A blocked signal
+    mask is not enough: a Ctrl-C that arrived just before it is already pending in Python, which
+    runs its handler inside the block.)"""
+    if threading.current_thread() is not threading.main_thread():
+        yield  # signal handlers can only be set from the main thread, which runs every run
         return
-    old = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+    caught = []
+    previous = signal.signal(signal.SIGINT, lambda signum, frame: caught.append(frame))
     try:
         yield
     finally:
-        signal.pthread_sigmask(signal.SIG_SETMASK, old)
+        signal.signal(signal.SIGINT, previous)
+        if caught:
+            if callable(previous):
+                previous(signal.SIGINT, caught[0])  # Python's own handler: KeyboardInterrupt
+            elif previous == signal.SIG_DFL:
+                signal.raise_signal(signal.SIGINT)
 
 
 class VideoWriter:

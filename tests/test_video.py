@@ -113,22 +113,28 @@ def test_mp4v_path_gives_an_mp4v_stream(tmp_path):
 
 
 class HalfwaySigint:
-    """Stands in for ffmpeg's stdin: Ctrl-C arrives when half of a frame is written."""
+    """Stands in for ffmpeg's stdin: Ctrl-C arrives when half of a frame is written, sent to the
+    process ("signal") or, as when it came in just before the write, already caught by Python,
+    which then calls the handler in place at that point ("pending")."""
 
-    def __init__(self):
-        self.received = b""
+    def __init__(self, how: str):
+        self.received, self.how = b"", how
 
     def write(self, data):
         data = bytes(data)
         self.received += data[: len(data) // 2]
-        signal.raise_signal(signal.SIGINT)
+        if self.how == "signal":
+            signal.raise_signal(signal.SIGINT)
+        else:
+            signal.getsignal(signal.SIGINT)(signal.SIGINT, None)
         self.received += data[len(data) // 2 :]
 
 
 @needs_h264
-def test_ctrl_c_during_a_write_lets_the_frame_finish(tmp_path):
+@pytest.mark.parametrize("how", ["signal", "pending"])
+def test_ctrl_c_during_a_write_lets_the_frame_finish(tmp_path, how):
     writer = VideoWriter(tmp_path / "v.mp4", SIZE, 10.0, "h264")
-    real, fake = writer._proc.stdin, HalfwaySigint()
+    real, fake = writer._proc.stdin, HalfwaySigint(how)
     frame = two_colour_frame(0)
     handler = signal.signal(signal.SIGINT, signal.default_int_handler)
     try:
