@@ -6,17 +6,20 @@ faces, its light sensing) and the module's own state, and draws its randomness f
 `Generator` it is handed. The same code drives the hex lattice and the Pymunk disks.
 
 Arrays of module state (token counts, potentials) are indexed by module, like the substrate's;
-a view's ``rows`` say which modules it describes and ``view.messages(values)`` reads what the
-neighbour on each face broadcasts.
+a view's ``rows`` say which modules it describes. What a neighbour sends arrives through the
+`MessageChannel` the substrate hands in: ``channel.senders`` for the tokens read in each
+exchange round, ``channel.read`` for the potentials the move force compares.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from functools import lru_cache
 
 import numpy as np
 
+from physswarm.contract import MessageChannel
+from physswarm.keys import Key, one_of
 from physswarm.view import FACE_DIRECTIONS, FACES, LIGHT_LIT, LIGHT_SHADOWED, FaceView
 
 #: Weight of a neighbour on face k for a move through face d, by (k - d) mod 6: neighbours
@@ -31,51 +34,78 @@ NEXT = (np.arange(FACES) + 1) % FACES
 _ON_OR_BESIDE = np.array([True, True, False, False, False, True])
 
 
+_number = (int, float)
+
+#: The controller's world keys, the same on every module.
+KEYS: dict[str, Key] = {
+    "p": Key(_number, 8.0, "0 <= p <= 1000", lambda v: 0 <= v <= 1000, "potential attraction"),
+    "l": Key(_number, 10.0, "0 < l <= 1000", lambda v: 0 < v <= 1000, "light attraction"),
+    "r": Key(_number, 1.0, "0 <= r <= 1000", lambda v: 0 <= v <= 1000, "random force"),
+    "w": Key(_number, 0.2, "0 < w < 1", lambda v: 0 < v < 1, "weight of all tokens in P"),
+    "X": Key(int, 20, "even integer 2..64", lambda v: 2 <= v <= 64 and v % 2 == 0,
+             "largest token value"),
+    "rounds": Key(int, 20, "integer 1..200", lambda v: 1 <= v <= 200,
+                  "token-exchange rounds per step"),
+    "exchange": Key(str, "clean", "'clean' or 'program'", one_of("clean", "program"),
+                    "token exchange: clean simultaneous rule, or the published program's"),
+    # The guard at every neighbour count is the default: on the lattice it allows exactly the
+    # moves the program's guard (2-3 neighbours) allows, because neighbours on adjacent cells
+    # always touch there (tests/test_lattice.py shows identical runs); between disks the
+    # program's guard lets a module leave a spot that only it held together, and groups split.
+    "guard": Key(str, "every", "'program' or 'every'", one_of("program", "every"),
+                 "link-aware connectivity guard at every neighbour count, or only at 2-3 (program)"),
+    "dormancy": Key(str, "fixed", "'fixed' or 'random'", one_of("fixed", "random"),
+                    "dormant when P < 0 (fixed) or P < t, t uniform in dormancy_range (random)"),
+    "dormancy_range": Key(list, [-7, 1], "[lo, hi] integers, lo <= hi",
+                          lambda v: len(v) == 2 and all(isinstance(a, int) for a in v)
+                          and v[0] <= v[1],
+                          "integer range of the random dormancy threshold"),
+    "shadow_transmission": Key(_number, 1.0, "0 <= value <= 1", lambda v: 0 <= v <= 1,
+                               "fraction of the light term felt in another module's shadow"),
+}
+
+
 @dataclass(frozen=True)
 class TuringParams:
-    """The controller's parameters, the same on every module (world keys of the same name)."""
+    """The controller's parameters (its `KEYS`, with their defaults)."""
 
-    p: float = 8.0
-    l: float = 10.0
-    r: float = 1.0
-    w: float = 0.2
-    X: int = 20
-    rounds: int = 20
-    exchange: str = "clean"  # "clean" simultaneous rule, or the published "program" variant
-    guard: str = "every"  # guard at every neighbour count, or only at 2-3 ("program")
-    dormancy: str = "fixed"  # P < 0 ("fixed") or P < t, t uniform integer in dormancy_range
-    dormancy_range: tuple[int, int] = (-7, 1)
-    shadow_transmission: float = 1.0
+    p: float = KEYS["p"].default
+    l: float = KEYS["l"].default
+    r: float = KEYS["r"].default
+    w: float = KEYS["w"].default
+    X: int = KEYS["X"].default
+    rounds: int = KEYS["rounds"].default
+    exchange: str = KEYS["exchange"].default
+    guard: str = KEYS["guard"].default
+    dormancy: str = KEYS["dormancy"].default
+    dormancy_range: tuple[int, int] = tuple(KEYS["dormancy_range"].default)
+    shadow_transmission: float = KEYS["shadow_transmission"].default
 
     @classmethod
     def from_world(cls, params: dict) -> "TuringParams":
-        return cls(
-            p=params["p"], l=params["l"], r=params["r"], w=params["w"], X=params["X"],
-            rounds=params["rounds"], exchange=params["exchange"], guard=params["guard"],
-            dormancy=params["dormancy"], dormancy_range=tuple(params["dormancy_range"]),
-            shadow_transmission=params["shadow_transmission"],
-        )
+        values = {f.name: params[f.name] for f in fields(cls)}
+        return cls(**{**values, "dormancy_range": tuple(values["dormancy_range"])})
 
 
 # --- step 3: potential by token exchange --------------------------------------------------
 
 
-def exchange_tokens(view: FaceView, n_modules: int, params: TuringParams, rng: np.random.Generator
-                    ) -> np.ndarray:
+def exchange_tokens(view: FaceView, channel: MessageChannel, n_modules: int, params: TuringParams,
+                    rng: np.random.Generator) -> np.ndarray:
     """Token counts after `params.rounds` exchange rounds among the view's modules.
 
     Returns (n_modules, X) counts; column v-1 counts tokens of value v; rows outside the view
-    stay zero. Every round each module picks one face uniformly at random and, if an active
-    module is there, adds what that neighbour held at the start of the round, one value older.
+    stay zero. Every round each module picks one face uniformly at random and, if a message
+    arrives from an active module there, adds what that neighbour held at the start of the
+    round, one value older.
     """
     rows, n, X = view.rows, view.rows.size, params.X
     # Counts of the view's modules in view-row order, plus a last all-zero row that stands for
-    # "nobody on that face", so that every module reads something each round.
-    local = np.full(n_modules, n)
+    # "nothing arrived", so that every module reads something each round.
+    local = np.full(n_modules + 1, n)  # the last entry: sender -1
     local[rows] = np.arange(n)
-    face_rows = np.where(view.occupied, local[np.maximum(view.neighbour, 0)], n)
     picks = rng.integers(0, FACES, size=(n, params.rounds))
-    sources = np.take_along_axis(face_rows, picks, axis=1)  # (n, rounds)
+    sources = local[channel.senders(view, picks)]  # (n, rounds)
     counts = np.zeros((n + 1, X))
     counts[:n, 0] = 1.0
     if params.exchange == "program":
@@ -134,7 +164,7 @@ def dormant_steps(view: FaceView, pick: np.ndarray) -> np.ndarray:
 
     `pick` is one uniform draw in [0, 1) per module (see `draw_uniform`).
     """
-    return _choose_face(face_bits(view.empty), pick)
+    return choose_face(face_bits(view.empty), pick)
 
 
 def draw_uniform(rng: np.random.Generator, n: int) -> np.ndarray:
@@ -165,7 +195,7 @@ def _tabulate_face_choice() -> tuple[np.ndarray, np.ndarray]:
 _SET_SIZE, _NTH_FACE = _tabulate_face_choice()
 
 
-def _choose_face(allowed_bits: np.ndarray, pick: np.ndarray) -> np.ndarray:
+def choose_face(allowed_bits: np.ndarray, pick: np.ndarray) -> np.ndarray:
     """The face chosen uniformly from each set (face_bits) with draw `pick`; -1 for an empty set."""
     size = _SET_SIZE[allowed_bits]
     nth = np.minimum((pick * size).astype(np.intp), np.maximum(size - 1, 0))
@@ -232,53 +262,63 @@ def light_term(view: FaceView, target: np.ndarray, params: TuringParams) -> np.n
 
 
 def move_force(view: FaceView, own_potential: np.ndarray, neighbour_potential: np.ndarray,
-               target: np.ndarray, random_u: np.ndarray, params: TuringParams) -> np.ndarray:
+               heard: np.ndarray, target: np.ndarray, random_u: np.ndarray, params: TuringParams
+               ) -> np.ndarray:
     """Total force towards face `target`: potential attraction + light + random.
 
-    Potential term: sum over occupied faces k of c(k - d) * (1 + p * (P_k - P_i) / P_i).
-    Only meaningful where own_potential > 0 (others never move).
+    Potential term: sum over the faces k whose neighbour's potential P_k was heard of
+    c(k - d) * (1 + p * (P_k - P_i) / P_i). Only meaningful where own_potential > 0 (others
+    never move).
     """
     weight = WEIGHT_TABLE[target]
     safe_own = np.where(own_potential > 0, own_potential, 1.0)[:, None]
     pull = weight * (1.0 + params.p * (neighbour_potential - safe_own) / safe_own)
-    attraction = np.where(view.occupied, pull, 0.0).sum(axis=1)
+    attraction = np.where(heard, pull, 0.0).sum(axis=1)
     return attraction + light_term(view, target, params) + params.r * random_u
 
 
-def choose_moves(view: FaceView, potential_of: np.ndarray, noise: np.ndarray,
-                 params: TuringParams) -> np.ndarray:
+def choose_moves(view: FaceView, channel: MessageChannel, potential_of: np.ndarray,
+                 noise: np.ndarray, params: TuringParams) -> np.ndarray:
     """The face each module of the view moves through this step, -1 if it stays.
 
-    `potential_of` holds every module's potential (own and broadcast); `noise` is
-    `draw_move_noise` for the view's rows.
+    `potential_of` holds every module's potential (own, and broadcast through `channel`);
+    `noise` is `draw_move_noise` for the view's rows.
     """
     own = potential_of[view.rows]
-    target = _choose_face(allowed_targets(view, params.guard), noise[:, 0])
+    target = choose_face(allowed_targets(view, params.guard), noise[:, 0])
     has_target = target >= 0
-    force = move_force(view, own, view.messages(potential_of), np.maximum(target, 0),
+    neighbour_potential, heard = channel.read(view, potential_of)
+    force = move_force(view, own, neighbour_potential, heard, np.maximum(target, 0),
                        noise[:, 1], params)
     moves = has_target & (own > 0) & (force > 0)
     return np.where(moves, target, -1)
 
 
 class TuringController:
-    """The module program as one object a substrate drives through the phases of a step."""
+    """The module program as one object a substrate drives through the phases of a step
+    (a `physswarm.contract.Controller`)."""
 
-    def __init__(self, params: TuringParams):
-        self.params = params
+    name = "turing"
+    KEYS = KEYS
 
-    def potentials(self, view: FaceView, n_modules: int, rng: np.random.Generator) -> np.ndarray:
+    def __init__(self, params: dict):
+        self.params = TuringParams.from_world(params)
+
+    def potentials(self, view: FaceView, channel: MessageChannel, n_modules: int,
+                   rng: np.random.Generator) -> np.ndarray:
         """Step 3: every module's potential (0 outside the view)."""
-        return potential(exchange_tokens(view, n_modules, self.params, rng), self.params.w)
+        counts = exchange_tokens(view, channel, n_modules, self.params, rng)
+        return potential(counts, self.params.w)
 
     revives = staticmethod(revives)
     dormant_steps = staticmethod(dormant_steps)
     draw_uniform = staticmethod(draw_uniform)
     draw_move_noise = staticmethod(draw_move_noise)
 
-    def moves(self, view: FaceView, potential_of: np.ndarray, noise: np.ndarray) -> np.ndarray:
+    def moves(self, view: FaceView, channel: MessageChannel, potential_of: np.ndarray,
+              noise: np.ndarray) -> np.ndarray:
         """Step 5: the face each module of the view moves through, -1 to stay."""
-        return choose_moves(view, potential_of, noise, self.params)
+        return choose_moves(view, channel, potential_of, noise, self.params)
 
     def goes_dormant(self, own_potential: np.ndarray, rng: np.random.Generator) -> np.ndarray:
         """Step 6."""

@@ -24,7 +24,7 @@ from physswarm.run import SUBSTRATES, run
 #: Summary fields written for each run, after the grid keys and the seed.
 FIELDS = ("steps_run", "steps_to_light", "modules_initial", "active_final", "dormant_final",
           "groups_final", "large_groups_final", "small_groups_final", "shape_index_mean",
-          "shape_raw_mean", "moves_per_step")
+          "shape_raw_mean", "moves_per_step", "moves_started_per_step")
 
 
 def parse_grid(texts: list[str]) -> dict[str, list]:
@@ -94,9 +94,10 @@ def sweep(world_name: str, grid: dict[str, list], seeds: list[int], out: Path,
 
 def table(rows: list[dict], keys: list[str]) -> str:
     """Per grid point and substrate: runs that reached the light, median steps to it, means of
-    shape index, moves per step and large groups; and the physics / lattice step ratio."""
+    shape index, moves completed and started per step and large groups; and the physics /
+    lattice step ratio."""
     lines = [f"{'point':24s} {'substrate':9s} {'light':>6s} {'median steps':>12s} "
-             f"{'shape':>6s} {'moves/step':>10s} {'groups>3':>8s}"]
+             f"{'shape':>6s} {'moves/step':>10s} {'started':>8s} {'groups>3':>8s}"]
     medians = {}
     for point, group in itertools.groupby(rows, key=lambda r: tuple(r[k] for k in keys)):
         label = ", ".join(f"{k}={v}" for k, v in zip(keys, point))
@@ -109,6 +110,7 @@ def table(rows: list[dict], keys: list[str]) -> str:
                 f"{label:24s} {substrate:9s} {len(reached):>2d}/{len(runs):<3d} "
                 f"{'-' if median is None else f'{median:.0f}':>12s} "
                 f"{_mean(runs, 'shape_index_mean'):6.3f} {_mean(runs, 'moves_per_step'):10.1f} "
+                f"{_mean(runs, 'moves_started_per_step'):8.1f} "
                 f"{_mean(runs, 'large_groups_final'):8.1f}")
         lattice, physics = medians.get((point, "lattice")), medians.get((point, "physics"))
         if lattice and physics:

@@ -1,14 +1,16 @@
 """The ``physswarm`` command: run worlds, list them.
 
-    physswarm run WORLD [--substrate lattice|physics] [--seed N] [--steps N]
-                        [--set KEY=VALUE ...] [--out DIR] [--no-stop-at-light]
+    physswarm run WORLD [--substrate lattice|physics] [--controller NAME] [--seed N]
+                        [--steps N] [--set KEY=VALUE ...] [--out DIR] [--no-stop-at-light]
                         [--video [PATH]] [--video-every K] [--fps F] [--size WxH]
                         [--codec auto|h264|mp4v] [--snapshots S1,S2,...] [--bonds]
                         [--view X0,Y0,X1,Y1]
     physswarm plot RUN_DIR [RUN_DIR ...] [--out PNG] [--size WxH] [--label TEXT ...]
     physswarm panel PNG_OR_RUN_DIR [...] [--step N] [--cols C] [--label TEXT ...] [--title T]
                         [--out PNG]
-    physswarm worlds [--keys]
+    physswarm sweep WORLD --grid KEY=V1,V2,... [--seeds 0-4] [--substrate lattice,physics]
+                        [--controller NAME] [--steps N] [--set KEY=VALUE ...] --out FILE.csv
+    physswarm worlds [--keys [--controller NAME]]
 
 Bad input exits with status 2 and one line naming the offending key or value, before anything
 is written.
@@ -17,13 +19,17 @@ is written.
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 from pathlib import Path
 
+from physswarm import registry
 from physswarm import world as worlds
-from physswarm.run import SUBSTRATES, run
+from physswarm.run import DEFAULT_SUBSTRATE, SUBSTRATES, run
 
-DEFAULT_SUBSTRATE = "physics"
+CONTROLLER_HELP = (f"the module program: {', '.join(registry.BUNDLED)}, module:Class, or a name "
+                   f"registered under the entry-point group '{registry.ENTRY_POINT_GROUP}' "
+                   f"(world key 'controller', default {registry.DEFAULT_CONTROLLER})")
 
 
 class UsageError(Exception):
@@ -49,6 +55,7 @@ def build_parser() -> argparse.ArgumentParser:
     p_run = sub.add_parser("run", help="run a world and write summary.json and metrics.csv")
     p_run.add_argument("world", help="bundled world name (see 'physswarm worlds') or a .toml path")
     p_run.add_argument("--substrate", choices=SUBSTRATES, default=DEFAULT_SUBSTRATE)
+    p_run.add_argument("--controller", metavar="NAME", help=CONTROLLER_HELP)
     p_run.add_argument("--seed", type=_whole("--seed", 0), default=0)
     p_run.add_argument("--steps", type=_whole("--steps", 1),
                        help="control steps at most (world key 'steps')")
@@ -68,18 +75,28 @@ def build_parser() -> argparse.ArgumentParser:
     p_sweep.add_argument("--seeds", default="0-4", help="seed range 0-4 or list 1,5,9 (default 0-4)")
     p_sweep.add_argument("--substrate", default=DEFAULT_SUBSTRATE, metavar="NAME[,NAME]",
                          help="substrate(s) to run, e.g. lattice,physics to compare them")
+    p_sweep.add_argument("--controller", metavar="NAME", help=CONTROLLER_HELP)
     p_sweep.add_argument("--steps", type=_whole("--steps", 1))
     p_sweep.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE")
     p_sweep.add_argument("--out", type=Path, required=True, help="CSV file, one row per run")
 
     p_worlds = sub.add_parser("worlds", help="list the bundled worlds")
     p_worlds.add_argument("--keys", action="store_true", help="list every world key instead")
+    p_worlds.add_argument("--controller", metavar="NAME", default=registry.DEFAULT_CONTROLLER,
+                          help="with --keys: the controller whose keys to list")
     return parser
 
 
+def _overrides(args) -> list[str]:
+    """--set overrides, with --controller as the world key it stands for."""
+    chosen = [] if args.controller is None else [f"controller={json.dumps(args.controller)}"]
+    return [*args.overrides, *chosen]
+
+
 def cmd_run(args) -> int:
-    world = worlds.load(args.world, args.overrides)
-    out = args.out or Path("runs") / f"{world.name}-{args.substrate}-s{args.seed}"
+    world = worlds.load(args.world, _overrides(args))
+    controller = "" if world.controller == registry.DEFAULT_CONTROLLER else f"{world.controller}-"
+    out = args.out or Path("runs") / f"{world.name}-{controller}{args.substrate}-s{args.seed}"
     if out.exists() and not out.is_dir():
         raise UsageError(f"--out '{out}' exists and is not a folder")
     stop = False if args.no_stop_at_light else None
@@ -115,7 +132,7 @@ def cmd_sweep(args) -> int:
     seeds = batch.parse_seeds(args.seeds)
     substrates = batch.parse_substrates(args.substrate)
     rows = batch.sweep(args.world, grid, seeds, args.out, substrates=substrates, steps=args.steps,
-                       overrides=args.overrides)
+                       overrides=_overrides(args))
     print(batch.table(rows, list(grid)))
     print(f"wrote {args.out}")
     return 0
@@ -123,7 +140,7 @@ def cmd_sweep(args) -> int:
 
 def cmd_worlds(args) -> int:
     if args.keys:
-        for key, spec in worlds.SCHEMA.items():
+        for key, spec in worlds.schema(args.controller).items():
             print(f"{key:20s} default {spec.default!r:12s} {spec.allowed}: {spec.help}")
         return 0
     for name, path in sorted(worlds.bundled_worlds().items()):

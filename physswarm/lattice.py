@@ -1,7 +1,7 @@
 """The paper's own world: modules on a periodic 100 x 100 odd-r hex lattice.
 
-One time step follows ``shared/spec/reference-model.md``: dormant random walk, light field,
-token exchange, revival, asynchronous movement, dormancy. Modules act one at a time in a fresh
+One time step follows ``shared/spec/reference-model.md`` in the phases of
+`physswarm.contract.control_step`. In the dormant walk and the moves, modules act one at a time in a fresh
 random order; the sequence is run in rounds of modules that are more than two cells from every
 module still waiting before them. A move changes only cells within one of the mover, so a
 module's view (its six faces) can be changed only by a mover within two cells: each round gives
@@ -16,7 +16,9 @@ import numba
 import numpy as np
 
 from physswarm import light
+from physswarm.contract import MessageChannel, PerfectChannel, control_step
 from physswarm.hexgrid import HexGrid
+from physswarm.layout import start_cells
 from physswarm.snapshot import Scene, Snapshot
 from physswarm.view import LIGHT_LIT, LIGHT_NONE, LIGHT_SHADOWED, FaceView
 from physswarm.world import World
@@ -48,40 +50,17 @@ def settle(cells, rank, stays, within_two, blocking):
     return settled
 
 
-def wall_cells(world: World, grid: HexGrid) -> np.ndarray:
-    """(size,) True on the world's wall cells: columns wall_x, all rows but the opening."""
-    if not world.wall:
-        return np.zeros(grid.size, dtype=bool)
-    col, row = grid.col_row(np.arange(grid.size))
-    x0, x1 = world.wall_x
-    first, last = world.opening_rows
-    return (col >= x0 - 1) & (col <= x1 - 1) & ~((row >= first - 1) & (row <= last - 1))
-
-
-def start_cells(world: World, grid: HexGrid, rng: np.random.Generator):
-    """(wall mask, cells of the modules, how many of them are active) at the start.
-
-    Active: every cell whose centre is within R of `start`, distance sqrt(dx^2 + (dy*sqrt3/2)^2)
-    on cell indices; dormant: each other empty cell with probability q. Both substrates start
-    from these cells, with the same draws.
-    """
-    col, row = grid.col_row(np.arange(grid.size))
-    wall = wall_cells(world, grid)
-    sx, sy = world.start
-    dist = np.hypot(col - (sx - 1), (row - (sy - 1)) * np.sqrt(3.0) / 2.0)
-    start = (dist <= world.R) & ~wall
-    dormant = ~start & ~wall & (rng.random(grid.size) < world.q)
-    cells = np.concatenate([np.flatnonzero(start), np.flatnonzero(dormant)])
-    return wall, cells, int(np.count_nonzero(start))
-
-
 class LatticeSubstrate:
-    """Cells, walls and modules of one lattice world; `step` runs one time step."""
+    """Cells, walls and modules of one lattice world; `step` runs one time step.
+
+    A `physswarm.contract.Substrate`: a move is made the moment it is decided, so every move
+    started is completed (`moves_started` = `moves_completed`)."""
 
     name = "lattice"
 
     def __init__(self, world: World, controller, rng: np.random.Generator):
         self.world, self.controller = world, controller
+        self.channel: MessageChannel = PerfectChannel()
         self.grid = grid = HexGrid(world.width, world.height)
         self.wall, self.cell, n_active = start_cells(world, grid, rng)
         n = self.cell.size
@@ -125,7 +104,7 @@ class LatticeSubstrate:
             scan_rank=self.cell[rows],
         )
 
-    def _sense_light(self) -> None:
+    def sense_light(self) -> None:
         rows = np.flatnonzero(self.active)
         self.light_code[:] = LIGHT_NONE
         self.light_dir[:] = 0.0
@@ -142,28 +121,29 @@ class LatticeSubstrate:
     # --- one time step ----------------------------------------------------------------------
 
     def step(self, rng: np.random.Generator) -> None:
+        control_step(self, rng)
+
+    def walk_dormant(self, dormant: np.ndarray, rng: np.random.Generator) -> None:
+        if dormant.size == 0:
+            return
         ctl = self.controller
-        dormant = np.flatnonzero(~self.active)
+        picks = ctl.draw_uniform(rng, self.n_modules)
+        self._act_in_random_order(dormant, rng.permutation(dormant.size),
+                                  lambda rows: ctl.dormant_steps(self.view(rows), picks[rows]))
+
+    def move(self, noise: np.ndarray, dormant: np.ndarray, rng: np.random.Generator) -> None:
+        """Revival, then the moves: on the lattice a walk is over before anyone revives."""
+        ctl = self.controller
         if dormant.size:
-            picks = ctl.draw_uniform(rng, self.n_modules)
-            self._act_in_random_order(dormant, rng.permutation(dormant.size),
-                                      lambda rows: ctl.dormant_steps(self.view(rows), picks[rows]))
-        self._sense_light()
-        active = np.flatnonzero(self.active)
-        self.potential = ctl.potentials(self.view(active), self.n_modules, rng)
-        if dormant.size:
-            dormant = np.flatnonzero(~self.active)
             revived = dormant[ctl.revives(self.view(dormant))]
-            self.active[revived] = True  # potential 0 until the next exchange: it stays put
-        noise = ctl.draw_move_noise(rng, self.n_modules)
+            self.active[revived] = True
         active = np.flatnonzero(self.active)
         self.moved = self._act_in_random_order(
             active, rng.permutation(active.size),
-            lambda rows: ctl.moves(self.view(rows), self.potential, noise[rows]))
-        active = np.flatnonzero(self.active)
-        sleepers = active[ctl.goes_dormant(self.potential[active], rng)]
-        self.active[sleepers] = False
-        self.potential[sleepers] = 0.0
+            lambda rows: ctl.moves(self.view(rows), self.channel, self.potential, noise[rows]))
+
+    def fall_dormant(self, sleepers: np.ndarray) -> None:
+        """Nothing holds a lattice module but its cell."""
 
     def _act_in_random_order(self, modules: np.ndarray, order: np.ndarray,
                              decide: Callable[[np.ndarray], np.ndarray]) -> int:
@@ -204,4 +184,5 @@ class LatticeSubstrate:
         return Snapshot(step=step, positions=self.grid.centres(self.cell),
                         angles=np.zeros(self.n_modules), active=self.active.copy(),
                         potential=self.potential.copy(), light=self.light_code.copy(),
-                        contacts=self.contacts(), moved=self.moved)
+                        contacts=self.contacts(), moves_started=self.moved,
+                        moves_completed=self.moved)

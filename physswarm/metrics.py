@@ -19,7 +19,7 @@ from physswarm.snapshot import Scene, Snapshot
 SMALL_GROUP = 3
 
 COLUMNS = ("step", "active", "dormant", "groups", "small_groups", "potential_region",
-           "shape_index", "shape_raw", "light_reached", "moves")
+           "shape_index", "shape_raw", "light_reached", "moves", "moves_started")
 
 
 def mean_distance(points: np.ndarray) -> float:
@@ -97,7 +97,8 @@ def row(snapshot: Snapshot, scene: Scene) -> dict:
         "shape_index": index,
         "shape_raw": raw,
         "light_reached": light_reached(snapshot, scene),
-        "moves": int(snapshot.moved),
+        "moves": int(snapshot.moves_completed),
+        "moves_started": int(snapshot.moves_started),
     }
 
 
@@ -114,7 +115,12 @@ def summary(rows: list[dict]) -> dict:
         "small_groups_final": last["small_groups"],
         "large_groups_final": last["groups"] - last["small_groups"],
         "steps_to_light": steps_to_light,
-        "shape_index_mean": float(np.mean([r["shape_index"] for r in upto])) if upto else None,
-        "shape_raw_mean": float(np.mean([r["shape_raw"] for r in upto])) if upto else None,
-        "moves_per_step": float(np.mean([r["moves"] for r in upto])) if upto else None,
+        "shape_index_mean": _mean(upto, "shape_index"),
+        "shape_raw_mean": _mean(upto, "shape_raw"),
+        "moves_per_step": _mean(upto, "moves"),
+        "moves_started_per_step": _mean(upto, "moves_started"),
     }
+
+
+def _mean(rows: list[dict], column: str) -> float | None:
+    return float(np.mean([r[column] for r in rows])) if rows else None

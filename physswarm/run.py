@@ -16,29 +16,23 @@ import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Protocol
 
 import numpy as np
 
-from physswarm import metrics
-from physswarm.controllers.turing import TuringController, TuringParams
-from physswarm.snapshot import Scene, Snapshot
+from physswarm import metrics, registry
+from physswarm.contract import CheckedController, Observer, Substrate
 from physswarm.world import World
 
 SUBSTRATES = ("lattice", "physics")
+DEFAULT_SUBSTRATE = "physics"
 
 
-class Observer(Protocol):
-    """Something that watches a run: gets every snapshot (step 0 first), then `close()`."""
-
-    def on_step(self, snapshot: Snapshot, scene: Scene) -> None: ...
-
-    def close(self) -> None: ...
-
-
-def make_substrate(name: str, world: World, rng: np.random.Generator):
-    """Build the named substrate for `world`, driving the Turing controller."""
-    controller = TuringController(TuringParams.from_world(world.params))
+def make_substrate(name: str, world: World, rng: np.random.Generator) -> Substrate:
+    """Build the named substrate for `world`, driving the world's controller (checked
+    against the contract at every call unless it is a bundled one)."""
+    controller = registry.controller_class(world.controller)(world.params)
+    if world.controller not in registry.BUNDLED:
+        controller = CheckedController(controller, world.controller)
     if name == "lattice":
         from physswarm.lattice import LatticeSubstrate
 
@@ -57,7 +51,7 @@ class RunResult:
     wall_time: float = 0.0
 
 
-def run(world: World, substrate: str = "lattice", seed: int = 0, steps: int | None = None,
+def run(world: World, substrate: str = DEFAULT_SUBSTRATE, seed: int = 0, steps: int | None = None,
         stop_at_light: bool | None = None, out: Path | None = None,
         observers: list[Observer] = (), progress: bool | None = None) -> RunResult:
     """Run `world` on `substrate` from `seed`; write outputs to `out` if given."""

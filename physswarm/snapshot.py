@@ -40,7 +40,9 @@ class Snapshot:
     potential: (M,) potential of this step (0 for dormant and just-revived modules).
     light:     (M,) exposure code (physswarm.view.LIGHT_*) as last sensed.
     contacts:  (E, 2) pairs of active modules that are neighbours (lattice faces / physics bonds).
-    moved:     number of moves made (lattice) or started (physics) during this step.
+    moves_started:   moves begun during this step.
+    moves_completed: moves that arrived during this step (on the lattice every move started
+                     arrives; on disks a move can be abandoned and drive back).
     """
 
     step: int
@@ -50,5 +52,6 @@ class Snapshot:
     potential: np.ndarray
     light: np.ndarray
     contacts: np.ndarray
-    moved: int = 0
+    moves_started: int = 0
+    moves_completed: int = 0
     extra: dict = field(default_factory=dict)

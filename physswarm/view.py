@@ -4,9 +4,9 @@ Each module has six faces, numbered 0..5 counter-clockwise in its own body frame
 at angle 60k degrees, so faces k and k+1 (mod 6) are side by side. A substrate (the hex lattice,
 or Pymunk disks) builds a `FaceView` for some of its modules; a controller reads nothing else.
 
-`neighbour` holds routing indices: which module's broadcast sits on face k. A controller uses
-them only to gather a message, ``values[view.neighbour]`` ("what the module on face k sends"),
-never as an identity. `rows` tells which modules the view's rows describe, so a controller can
+`neighbour` holds routing indices: which module's broadcast sits on face k. A message reaches
+a controller through the substrate's `physswarm.contract.MessageChannel`, which gathers by
+these indices; a controller never uses them as an identity. `rows` tells which modules the view's rows describe, so a controller can
 read and write its own state in arrays indexed like the substrate's modules.
 """
 
@@ -63,15 +63,6 @@ class FaceView:
     def empty(self) -> np.ndarray:
         """(n, 6) True where nothing at all is on the face: a place a module could move into."""
         return (self.neighbour < 0) & ~self.blocked
-
-    def messages(self, values: np.ndarray, fill=0) -> np.ndarray:
-        """What the module on each face broadcasts: ``values[neighbour]``, `fill` where none.
-
-        `values` is indexed by module (first axis); the result has shape (n, 6, *values.shape[1:]).
-        """
-        gathered = values[np.maximum(self.neighbour, 0)]
-        mask = self.occupied.reshape(self.occupied.shape + (1,) * (values.ndim - 1))
-        return np.where(mask, gathered, fill)
 
     def __len__(self) -> int:
         return int(self.rows.size)

@@ -1,8 +1,9 @@
 """World files: load a TOML scenario, validate every key once, hand out a typed `World`.
 
 A world is flat TOML (one key = one parameter), so that any key can be overridden from the
-command line with ``--set KEY=VALUE``. Every key, its default and its allowed range is listed
-in `SCHEMA`; `physswarm worlds --keys` prints it.
+command line with ``--set KEY=VALUE``. The simulator's keys are declared in `SIMULATOR_KEYS`,
+the controller's by the controller (its ``KEYS``); `schema` joins them and
+`physswarm worlds --keys` prints them.
 """
 
 from __future__ import annotations
@@ -12,9 +13,12 @@ import tomllib
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any, Callable, Collection
 
 import numpy as np
+
+from physswarm import registry
+from physswarm.keys import Key, any_value
 
 SQRT3_2 = np.sqrt(3.0) / 2.0
 
@@ -23,25 +27,17 @@ class WorldError(ValueError):
     """A world file or override that cannot be used; the message is one line naming the key."""
 
 
-@dataclass(frozen=True)
-class Key:
-    """One world key: its type, default, allowed range (as text) and the check that enforces it."""
-
-    kind: type | tuple
-    default: Any
-    allowed: str
-    check: Callable[[Any], bool]
-    help: str
-
-
 def _int_pair(lo: int, hi: int) -> Callable[[Any], bool]:
     return lambda v: len(v) == 2 and all(isinstance(a, int) and lo <= a <= hi for a in v)
 
 
-_ANY = lambda v: True  # noqa: E731
-
-SCHEMA: dict[str, Key] = {
-    "description": Key(str, "", "any text", _ANY, "what this world reproduces"),
+#: The keys the simulator reads (the controller's own keys are declared by the controller).
+SIMULATOR_KEYS: dict[str, Key] = {
+    "description": Key(str, "", "any text", any_value, "what this world reproduces"),
+    "controller": Key(str, registry.DEFAULT_CONTROLLER,
+                      f"a bundled controller ({', '.join(registry.BUNDLED)}), module:Class, or "
+                      f"an entry point of '{registry.ENTRY_POINT_GROUP}'", any_value,
+                      "the module program every module runs"),
     # lattice and start
     "width": Key(int, 100, "even integer 10..1000", lambda v: 10 <= v <= 1000 and v % 2 == 0,
                  "lattice columns (the physics arena is as wide)"),
@@ -49,43 +45,20 @@ SCHEMA: dict[str, Key] = {
                   "lattice rows (the physics arena is height*sqrt(3)/2 tall)"),
     "R": Key((int, float), 5.0, "0 <= R <= 40", lambda v: 0 <= v <= 40,
              "radius of the initial active disk (R = 2..8 gives 17..235 modules)"),
-    "start": Key(list, [80, 50], "[x, y] cell inside the lattice (1-based)", _ANY,
+    "start": Key(list, [80, 50], "[x, y] cell inside the lattice (1-based)", any_value,
                  "centre cell of the initial disk"),
     "q": Key((int, float), 0.0, "0 <= q < 1", lambda v: 0 <= v < 1,
              "probability that an empty cell holds a dormant module at the start"),
-    # controller
-    "p": Key((int, float), 8.0, "p >= 0", lambda v: v >= 0, "potential attraction"),
-    "l": Key((int, float), 10.0, "l > 0", lambda v: v > 0, "light attraction"),
-    "r": Key((int, float), 1.0, "r >= 0", lambda v: v >= 0, "random force"),
-    "w": Key((int, float), 0.2, "0 < w < 1", lambda v: 0 < v < 1, "weight of all tokens in P"),
-    "X": Key(int, 20, "even integer 2..64", lambda v: 2 <= v <= 64 and v % 2 == 0,
-             "largest token value"),
-    "rounds": Key(int, 20, "integer 1..200", lambda v: 1 <= v <= 200, "token-exchange rounds per step"),
-    "exchange": Key(str, "clean", "'clean' or 'program'", lambda v: v in ("clean", "program"),
-                    "token exchange: clean simultaneous rule, or the published program's"),
-    # The guard at every neighbour count is the default: on the lattice it allows exactly the
-    # moves the program's guard (2-3 neighbours) allows, because neighbours on adjacent cells
-    # always touch there (tests/test_lattice.py shows identical runs); between disks the
-    # program's guard lets a module leave a spot that only it held together, and groups split.
-    "guard": Key(str, "every", "'program' or 'every'", lambda v: v in ("program", "every"),
-                 "link-aware connectivity guard at every neighbour count, or only at 2-3 (program)"),
-    "dormancy": Key(str, "fixed", "'fixed' or 'random'", lambda v: v in ("fixed", "random"),
-                    "dormant when P < 0 (fixed) or P < t, t uniform in dormancy_range (random)"),
-    "dormancy_range": Key(list, [-7, 1], "[lo, hi] integers, lo <= hi",
-                          lambda v: len(v) == 2 and all(isinstance(a, int) for a in v) and v[0] <= v[1],
-                          "integer range of the random dormancy threshold"),
-    "shadow_transmission": Key((int, float), 1.0, "0 <= value <= 1", lambda v: 0 <= v <= 1,
-                               "fraction of the light term felt in another module's shadow"),
     # light
-    "light": Key(bool, True, "true or false", _ANY, "is there a light source"),
-    "light_source": Key(list, [21, 51], "[x, y] cell inside the lattice (1-based)", _ANY,
+    "light": Key(bool, True, "true or false", any_value, "is there a light source"),
+    "light_source": Key(list, [21, 51], "[x, y] cell inside the lattice (1-based)", any_value,
                         "cell of the light source"),
     # wall
-    "wall": Key(bool, False, "true or false", _ANY, "is there a wall across the whole height"),
-    "wall_x": Key(list, [39, 43], "[x0, x1] columns inside the lattice, x0 <= x1", _ANY,
+    "wall": Key(bool, False, "true or false", any_value, "is there a wall across the whole height"),
+    "wall_x": Key(list, [39, 43], "[x0, x1] columns inside the lattice, x0 <= x1", any_value,
                   "first and last wall column (1-based)"),
     "wall_gap": Key(int, 5, "integer 1..height-1", lambda v: v >= 1, "opening, in cells (rows)"),
-    "wall_gap_centre": Key(int, 50, "row inside the lattice (1-based)", _ANY,
+    "wall_gap_centre": Key(int, 50, "row inside the lattice (1-based)", any_value,
                            "middle row of the opening"),
     # physics substrate (ignored by the lattice); lengths in module diameters, mass 1 per module
     "module_radius": Key((int, float), 0.5, "0.3 <= value <= 0.5", lambda v: 0.3 <= v <= 0.5,
@@ -118,13 +91,18 @@ SCHEMA: dict[str, Key] = {
                           "centre distance within which a module is seen on a face"),
     # run
     "steps": Key(int, 10000, "integer >= 1", lambda v: v >= 1, "control steps to run at most"),
-    "stop_at_light": Key(bool, True, "true or false", _ANY, "stop when the light is reached"),
+    "stop_at_light": Key(bool, True, "true or false", any_value, "stop when the light is reached"),
 }
+
+
+def schema(controller: str = registry.DEFAULT_CONTROLLER) -> dict[str, Key]:
+    """Every key a world running `controller` may set: the simulator's and the controller's."""
+    return {**SIMULATOR_KEYS, **_controller_keys(controller)}
 
 
 @dataclass(frozen=True)
 class World:
-    """A validated world: `name`, and `params`, every key of `SCHEMA` resolved."""
+    """A validated world: `name`, and `params`, every key of its `schema` resolved."""
 
     name: str
     params: dict
@@ -228,14 +206,42 @@ def _check_cell(params: dict, key: str) -> None:
                          f"must be [x, y] integers with 1 <= x <= {w}, 1 <= y <= {h}")
 
 
-def validate(raw: dict, name: str = "world") -> World:
-    """Check every key of `raw` against `SCHEMA`; fill in defaults. Raises `WorldError`."""
+def _controller_keys(controller: str) -> dict[str, Key]:
+    try:
+        keys = registry.controller_class(controller).KEYS
+    except registry.ControllerError as exc:
+        raise WorldError(f"world key 'controller' = {controller!r}: {exc}") from None
+    clash = sorted(set(keys) & set(SIMULATOR_KEYS))
+    if clash:
+        raise WorldError(f"world key 'controller' = {controller!r}: it declares keys the "
+                         f"simulator owns ({', '.join(clash)})")
+    return keys
+
+
+def validate(raw: dict, name: str = "world", overridden: Collection[str] = ()) -> World:
+    """Check every key of `raw` against the schema of its controller; fill in defaults.
+
+    A key that only another bundled controller declares is checked against that declaration
+    and then left out (a world written for one controller runs under another), unless it is in
+    `overridden` (given on the command line), which must be the chosen controller's.
+    Raises `WorldError`.
+    """
+    controller = raw.get("controller", registry.DEFAULT_CONTROLLER)
+    if not isinstance(controller, str):
+        raise WorldError(f"world key 'controller' = {controller!r} has the wrong type: must be "
+                         f"string ({SIMULATOR_KEYS['controller'].allowed})")
+    keys = {**SIMULATOR_KEYS, **_controller_keys(controller)}
+    others = {key: spec for other in registry.BUNDLED if other != controller
+              for key, spec in _controller_keys(other).items() if key not in keys}
     for key in raw:
-        if key not in SCHEMA:
+        if key in others and key in overridden:
+            raise WorldError(f"world key '{key}' is not read by controller '{controller}' "
+                             f"(see 'physswarm worlds --keys --controller {controller}')")
+        if key not in keys and key not in others:
             raise WorldError(f"unknown world key '{key}' (see 'physswarm worlds --keys')")
-    params = {key: spec.default for key, spec in SCHEMA.items()}
+    params = {key: spec.default for key, spec in keys.items()}
     for key, value in raw.items():
-        spec = SCHEMA[key]
+        spec = keys.get(key) or others[key]
         if not _type_ok(value, spec.kind):
             raise WorldError(f"world key '{key}' = {value!r} has the wrong type: "
                              f"must be {_kind_name(spec.kind)} ({spec.allowed})")
@@ -243,7 +249,8 @@ def validate(raw: dict, name: str = "world") -> World:
             raise WorldError(f"world key '{key}' = {value!r} is out of range: must be {spec.allowed}")
         if not spec.check(value):
             raise WorldError(f"world key '{key}' = {value!r} is out of range: must be {spec.allowed}")
-        params[key] = float(value) if spec.kind == (int, float) else value
+        if key in keys:
+            params[key] = float(value) if spec.kind == (int, float) else value
     for key in ("start", "light_source"):
         _check_cell(params, key)
     w, h = params["width"], params["height"]
@@ -285,7 +292,9 @@ def load(name_or_path: str, overrides: list[str] | tuple = ()) -> World:
             raw = tomllib.load(fh)
     except tomllib.TOMLDecodeError as exc:
         raise WorldError(f"world file '{path}' is not valid TOML: {exc}") from None
+    overridden = []
     for text in overrides:
         key, value = parse_override(text)
         raw[key] = value
-    return validate(raw, name=path.stem)
+        overridden.append(key)
+    return validate(raw, name=path.stem, overridden=overridden)

@@ -44,13 +44,13 @@ def test_dormant_modules_fill_empty_cells_at_rate_q():
 
 def test_module_shadows_and_wall_shadows():
     sub = substrate(R=0, start=[60, 51], wall=True, wall_x=[39, 43], wall_gap=5)
-    sub._sense_light()
+    sub.sense_light()
     assert sub.light_code[0] == LIGHT_LIT  # straight through the opening
     behind = substrate(R=0, start=[60, 30], wall=True, wall_x=[39, 43], wall_gap=5)
-    behind._sense_light()
+    behind.sense_light()
     assert behind.light_code[0] == LIGHT_NONE
     line = substrate(R=1, start=[60, 51])  # a small hexagon: the far side is in its shadow
-    line._sense_light()
+    line.sense_light()
     centres = line.grid.centres(line.cell)
     west, east = centres[:, 0].argmin(), centres[:, 0].argmax()
     assert line.light_code[west] == LIGHT_LIT and line.light_code[east] == LIGHT_SHADOWED

@@ -5,6 +5,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from conftest import ScriptedRng, lattice_view
+from physswarm.contract import PerfectChannel
 from physswarm.controllers import turing
 from physswarm.controllers.turing import TuringParams
 from physswarm.hexgrid import HexGrid
@@ -30,7 +31,7 @@ def centre_potential(occupied: np.ndarray, picks_by_cell: np.ndarray, rounds: in
     cells = np.flatnonzero(occupied)
     cells = np.r_[CENTRE, cells[cells != CENTRE]]  # the watched module is row 0
     view = lattice_view([tuple(GRID.col_row(c)) for c in cells], width=SIZE, height=SIZE)
-    counts = turing.exchange_tokens(view, len(cells), TuringParams(X=8, rounds=rounds),
+    counts = turing.exchange_tokens(view, PerfectChannel(), len(cells), TuringParams(X=8, rounds=rounds),
                                     ScriptedRng(picks_by_cell[cells]))
     return turing.potential(counts, 0.3)[0]
 

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from physswarm import world as worlds
-from physswarm.controllers.turing import TuringController, TuringParams
+from physswarm.controllers.turing import TuringController
 from physswarm.lattice import LatticeSubstrate
 from physswarm.physics import PhysicsSubstrate
 from physswarm.physics.contention import neighbour_lists, take_turns
@@ -22,7 +22,7 @@ SEEDS = [0, 1, 2, 3, 4]
 
 
 def _controller(world):
-    return TuringController(TuringParams.from_world(world.params))
+    return TuringController(world.params)
 
 
 def _placed(positions, world=None, active=None):

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from conftest import ScriptedRng, face_view, lattice_view
+from physswarm.contract import PerfectChannel
 from physswarm.controllers import turing
 from physswarm.controllers.turing import TuringParams
 from physswarm.view import LIGHT_LIT, LIGHT_NONE, LIGHT_SHADOWED
@@ -15,7 +16,7 @@ from physswarm.view import LIGHT_LIT, LIGHT_NONE, LIGHT_SHADOWED
 
 def exchange(view, picks, **params):
     prm = TuringParams(**params)
-    return turing.exchange_tokens(view, len(view.rows), prm, ScriptedRng(picks))
+    return turing.exchange_tokens(view, PerfectChannel(), len(view.rows), prm, ScriptedRng(picks))
 
 
 def test_two_modules_three_rounds_by_hand():
@@ -85,7 +86,7 @@ def test_program_variant_gives_a_neighbour_only_to_its_first_reader():
 
 def test_dormant_and_outside_modules_hold_no_tokens():
     view = lattice_view([(5, 4), (6, 4)], rows=[0])
-    counts = turing.exchange_tokens(view, 3, TuringParams(), np.random.default_rng(0))
+    counts = turing.exchange_tokens(view, PerfectChannel(), 3, TuringParams(), np.random.default_rng(0))
     assert counts[1:].sum() == 0 and counts[0, 0] == 1
 
 
@@ -145,7 +146,7 @@ def test_guard_table_matches_rule_on_random_views(rng):
 
 def test_candidate_choice_is_uniform(rng):
     bits = np.full(30000, turing.face_bits(np.array([[0, 1, 0, 0, 1, 1]], bool))[0])
-    faces = turing._choose_face(bits, rng.random(bits.size))
+    faces = turing.choose_face(bits, rng.random(bits.size))
     counts = np.bincount(faces, minlength=6)
     assert counts[[0, 2, 3]].sum() == 0
     np.testing.assert_allclose(counts[[1, 4, 5]] / bits.size, 1 / 3, atol=0.015)
@@ -158,7 +159,7 @@ def test_potential_attraction_by_hand():
     nb = np.array([[1, -1, -1, -1, 2, -1]])
     P = np.array([10.0, 20.0, 5.0])
     view = face_view(nb)
-    force = turing.move_force(view, P[[0]], view.messages(P), np.array([1]), np.zeros(1),
+    force = turing.move_force(view, P[[0]], *PerfectChannel().read(view, P), np.array([1]), np.zeros(1),
                               TuringParams(p=8, r=0))
     # face 0 beside target 1: 0.866 * (1 + 8 * 10/10); face 4 opposite: -1 * (1 + 8 * -5/10)
     assert force[0] == pytest.approx(0.866 * 9 + 3.0)
@@ -181,14 +182,14 @@ def test_random_force_decides_a_balanced_move():
     view = face_view([[1, -1, -1, -1, -1, -1]] * 3)
     P = np.array([5.0, 5.0, 5.0])
     noise = np.array([[0.1, -1.0], [0.1, 0.0], [0.1, 1.0]])
-    faces = turing.choose_moves(view, P, noise, TuringParams(r=1))
+    faces = turing.choose_moves(view, PerfectChannel(), P, noise, TuringParams(r=1))
     np.testing.assert_array_equal(faces, [-1, 1, 1])  # 0.866 - 1 < 0 stays
 
 
 def test_modules_without_positive_potential_never_move():
     view = face_view([[1, -1, -1, -1, -1, -1]] * 2)
     P = np.array([0.0, -1.0, 5.0])
-    faces = turing.choose_moves(view, P, np.array([[0.5, 1.0]] * 2), TuringParams(p=0, r=10))
+    faces = turing.choose_moves(view, PerfectChannel(), P, np.array([[0.5, 1.0]] * 2), TuringParams(p=0, r=10))
     np.testing.assert_array_equal(faces, [-1, -1])
 
 

@@ -4,6 +4,7 @@ from pathlib import Path
 
 import pytest
 
+from physswarm import registry
 from physswarm import world as worlds
 
 BUNDLED = ["aggregate", "light", "wall_gap5", "wall_gap3", "growth", "replication", "reticulate"]
@@ -76,5 +77,6 @@ def test_wall_geometry_matches_the_paper():
 
 def test_readme_documents_every_world_key():
     readme = (Path(__file__).parent.parent / "README.md").read_text()
-    missing = [key for key in worlds.SCHEMA if f"`{key}`" not in readme]
+    keys = {key for name in registry.BUNDLED for key in worlds.schema(name)}
+    missing = [key for key in sorted(keys) if f"`{key}`" not in readme]
     assert not missing, f"README.md does not document world keys {missing}"

@@ -1,8 +1,9 @@
-"""The continuous substrate: one control step of the Turing controller on Pymunk disks.
+"""The continuous substrate: one control step of a module controller on Pymunk disks.
 
-A control step follows the lattice's order (`physswarm.lattice`): dormant random walk, light,
-token exchange, revival, moves, dormancy, except that the walk is physical: dormant modules
-walk during the first move round, and revival is checked at its end. Moves run in
+A control step runs the phases of `physswarm.contract.control_step`, as the lattice does:
+dormant random walk, light, token exchange, revival, moves, dormancy, except that the walk is
+physical: it is planned in the walk phase, dormant modules walk during the first move round,
+and revival is checked at its end. Moves run in
 `move_rounds` rounds of ``substeps / move_rounds`` Pymunk substeps. At the start of a round
 every module that has not yet had its chance this step competes for one
 (`physswarm.physics.contention`): a module decides when its fresh random draw is the lowest
@@ -25,8 +26,8 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from physswarm.hexgrid import HexGrid
-from physswarm.lattice import start_cells
+from physswarm.contract import MessageChannel, PerfectChannel, control_step
+from physswarm.layout import start_positions
 from physswarm.physics.contention import neighbour_lists, take_turns
 from physswarm.physics.joints import Bonds
 from physswarm.physics.motion import Drive, Moves
@@ -72,16 +73,10 @@ class PhysicsParams:
                    touch=p["touch_distance"])
 
 
-def start_layout(world: World, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
-    """(positions, active) of the initial modules: the lattice's start cells, with the same
-    random draws (`physswarm.lattice.start_cells`), so both substrates start alike."""
-    grid = HexGrid(world.width, world.height)
-    _, cells, n_active = start_cells(world, grid, rng)
-    return grid.centres(cells), np.arange(cells.size) < n_active
-
-
 class PhysicsSubstrate:
-    """Disk modules, magnetic bonds and walls of one world; `step` runs one control step."""
+    """Disk modules, magnetic bonds and walls of one world; `step` runs one control step.
+
+    A `physswarm.contract.Substrate`."""
 
     name = "physics"
 
@@ -89,8 +84,9 @@ class PhysicsSubstrate:
                  layout: tuple[np.ndarray, np.ndarray] | None = None):
         """`layout` = (positions, active) replaces the world's start (tests place modules)."""
         self.world, self.controller = world, controller
+        self.channel: MessageChannel = PerfectChannel()
         self.params = prm = PhysicsParams.from_world(world.params)
-        positions, active = start_layout(world, rng) if layout is None else layout
+        positions, active = start_positions(world, rng) if layout is None else layout
         positions = np.asarray(positions, float)
         contact = 2.0 * prm.radius
         walls = world.wall_rects()
@@ -113,7 +109,8 @@ class PhysicsSubstrate:
         self.walk_target = np.full((n, 2), np.nan)
         self.walk_pivot = np.full(n, -1, dtype=np.int64)  # -1: a step into the open
         self._walkers = np.zeros(0, dtype=np.int64)  # modules with a walk goal
-        self.moved = 0
+        self.moved = 0  # moves started this step
+        self._completed_before = 0  # moves completed before this step
         self.measure_overlap = False  # set True to track the deepest overlap at any substep
         self.peak_overlap = 0.0
         self.source = world.cell_centre(*world.light_source) if world.light else None
@@ -144,15 +141,18 @@ class PhysicsSubstrate:
     # --- one control step ---------------------------------------------------------------------
 
     def step(self, rng: np.random.Generator) -> None:
-        ctl, prm = self.controller, self.params
-        dormant = np.flatnonzero(~self.active)
-        self._plan_walks(dormant, rng)
+        self._completed_before = self.moves.completed
+        control_step(self, rng)
+
+    def sense_light(self) -> None:
         self.light_dir, self.light_code = sense_light(self.source, self.positions, self.angles,
                                                       np.flatnonzero(self.active), self.geo)
-        active = np.flatnonzero(self.active)
-        self.potential = ctl.potentials(self.view(active), self.n_modules, rng)
+
+    def move(self, noise: np.ndarray, dormant: np.ndarray, rng: np.random.Generator) -> None:
+        """`move_rounds` rounds of moves; the planned dormant walk runs in the first, after
+        which revival is checked."""
+        prm = self.params
         self._walkers = np.flatnonzero(~np.isnan(self.walk_target[:, 0]))
-        noise = ctl.draw_move_noise(rng, self.n_modules)
         waiting = self.active & ~self.moves.moving  # who still has this step's chance to move
         self.moved = 0
         per_round = prm.substeps // prm.move_rounds
@@ -171,15 +171,14 @@ class PhysicsSubstrate:
             if round_ == 0 and dormant.size:
                 self._revive(dormant)  # senses afresh
                 fresh = True
-        active = np.flatnonzero(self.active)
-        sleepers = active[ctl.goes_dormant(self.potential[active], rng)]
-        self.active[sleepers] = False
-        self.potential[sleepers] = 0.0
+
+    def fall_dormant(self, sleepers: np.ndarray) -> None:
+        """A module going dormant lets go of its bonds and stops its move."""
         self.bonds.release(sleepers)
         self.moves.stop(sleepers)
         self._sense()
 
-    def _plan_walks(self, dormant: np.ndarray, rng: np.random.Generator) -> None:
+    def walk_dormant(self, dormant: np.ndarray, rng: np.random.Generator) -> None:
         """Each dormant module's walk this step: the slot of the face its controller picks,
         held relative to the neighbour beside that face (if any)."""
         self.walk_target[:] = np.nan
@@ -227,7 +226,8 @@ class PhysicsSubstrate:
         draw = rng.random(self.n_modules)
         rows = np.flatnonzero(eligible)
         wants = np.full(self.n_modules, -1, dtype=np.int64)
-        wants[rows] = self.controller.moves(self.view(rows), self.potential, noise[rows])
+        wants[rows] = self.controller.moves(self.view(rows), self.channel, self.potential,
+                                            noise[rows])
         decided = take_turns(np.argsort(draw, kind="stable"), starts, others, eligible,
                              wants >= 0)
         waiting[decided] = False
@@ -301,11 +301,12 @@ class PhysicsSubstrate:
         return self.sensed.seen
 
     def snapshot(self, step: int) -> Snapshot:
-        """Module state at the end of control step `step`; `moved` counts moves *started*."""
+        """Module state at the end of control step `step`."""
         return Snapshot(step=step, positions=self.positions.copy(), angles=self.angles.copy(),
                         active=self.active.copy(), potential=self.potential.copy(),
-                        light=self.light_code.copy(), contacts=self.contacts(), moved=self.moved,
+                        light=self.light_code.copy(), contacts=self.contacts(),
+                        moves_started=self.moved,
+                        moves_completed=self.moves.completed - self._completed_before,
                         extra={"overlap": self._overlap(self.positions),
-                               "moves_completed": self.moves.completed,
                                "moves_abandoned": self.moves.abandoned,
                                "bonds_broken": self.bonds.broken})

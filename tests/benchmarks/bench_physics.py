@@ -23,7 +23,7 @@ import numpy as np
 
 from physswarm import world as worlds
 from physswarm.metrics import compact_cells
-from physswarm.controllers.turing import TuringController, TuringParams
+from physswarm.controllers.turing import TuringController
 from physswarm.physics import substrate as physics
 from physswarm.run import run
 
@@ -66,7 +66,7 @@ def cluster(n: int, steps: int, detailed: bool) -> dict:
     world = worlds.load("aggregate", ["width=300", "height=300", "r=3"])
     positions = hex_disk(n, np.array([150.0, 130.0 - 130.0 % (np.sqrt(3) / 2)]))
     rng = np.random.default_rng(0)
-    sub = physics.PhysicsSubstrate(world, TuringController(TuringParams.from_world(world.params)),
+    sub = physics.PhysicsSubstrate(world, TuringController(world.params),
                                    rng, layout=(positions, np.ones(n, bool)))
     bare_step = sub.space.step  # Pymunk's own, before instrumenting
     sense_light = physics.sense_light
