@@ -3,8 +3,9 @@
     physswarm sweep replication --grid w=0.3,0.35,0.4 --seeds 0-4 --steps 1500 --out sweep.csv
     physswarm sweep light --grid p=0,8 --substrate lattice,physics --seeds 1-5 --out both.csv
 
-Rows are written as they finish, so an interrupted sweep keeps the runs it completed. At the
-end a table gives, per grid point and substrate, the medians and means over the seeds, and the
+Runs go through the run store and the executor (`physswarm.store`, `physswarm.executor`):
+runs already stored are not run again, so an interrupted sweep started again runs only what
+is missing. At the end a table gives, per grid point and substrate, the medians and means over the seeds, and the
 physics-to-lattice ratio of median steps to the light where both ran: the two substrates side
 by side on the same seeds.
 """
@@ -12,14 +13,16 @@ by side on the same seeds.
 from __future__ import annotations
 
 import csv
+import io
 import itertools
-import sys
 from pathlib import Path
 
 import numpy as np
 
 from physswarm import world as worlds
-from physswarm.run import SUBSTRATES, run
+from physswarm.executor import Executor, execute
+from physswarm.run import SUBSTRATES, write_atomic
+from physswarm.store import RunKey, Store
 
 #: Summary fields written for each run, after the grid keys and the seed.
 FIELDS = ("steps_run", "steps_to_light", "modules_initial", "active_final", "dormant_final",
@@ -34,6 +37,9 @@ def parse_grid(texts: list[str]) -> dict[str, list]:
         key, sep, values = text.partition("=")
         if not sep or not values:
             raise worlds.WorldError(f"--grid '{text}' is not KEY=V1,V2,...")
+        if key.strip() in grid:
+            raise worlds.WorldError(f"--grid '{key.strip()}' is given twice: list all its "
+                                    f"values in one --grid")
         grid[key.strip()] = [worlds.parse_override(f"{key}={v}")[1] for v in values.split(",")]
     return grid
 
@@ -62,33 +68,42 @@ def parse_substrates(text: str) -> list[str]:
     return names
 
 
-def sweep(world_name: str, grid: dict[str, list], seeds: list[int], out: Path,
-          substrates=("lattice",), steps: int | None = None, overrides=(), echo=True) -> list[dict]:
-    """Run every grid point on every substrate for every seed; one CSV row per run to `out`."""
-    keys = list(grid)
-    points = list(itertools.product(*grid.values()))
-    # Validate every combination before the first run, so bad input writes nothing.
-    plans = [worlds.load(world_name, [*overrides, *(f"{k}={_toml(v)}" for k, v in zip(keys, p))])
+def plan(world_name: str, grid: dict[str, list], seeds: list[int], substrates=("lattice",),
+         steps: int | None = None, overrides=()) -> list[RunKey]:
+    """The run key of every grid point, substrate and seed; every combination is validated
+    before anything runs, so bad input runs nothing."""
+    if steps is not None and "steps" in grid:
+        raise worlds.WorldError("give 'steps' either in --grid or as --steps, not both")
+    points = itertools.product(*grid.values())
+    plans = [worlds.load(world_name, [*overrides, *(f"{k}={_toml(v)}" for k, v in zip(grid, p))])
              for p in points]
+    return [RunKey.of(world, substrate, seed, steps=steps)
+            for world in plans for substrate in substrates for seed in seeds]
+
+
+def sweep(world_name: str, grid: dict[str, list], seeds: list[int], out: Path,
+          substrates=("lattice",), steps: int | None = None, overrides=(),
+          store: Store | None = None, executor: Executor = Executor(),
+          progress: bool | None = None) -> list[dict]:
+    """Run every grid point on every substrate for every seed (those not already in the
+    store), then write one CSV row per run to `out`, labelled with the values it ran with.
+
+    Raises `BatchInterrupted` if stopped; the finished runs stay in the store and a rerun of
+    the same sweep runs only the others."""
+    keys = plan(world_name, grid, seeds, substrates, steps, overrides)
+    store = store or Store()
+    execute(keys, store, executor, progress=progress, label=f"sweep {world_name}")
     rows = []
-    out.parent.mkdir(parents=True, exist_ok=True)
-    with open(out, "w", newline="") as fh:
-        writer = csv.DictWriter(fh, fieldnames=[*keys, "substrate", "seed", *FIELDS])
-        writer.writeheader()
-        for point, world in zip(points, plans):
-            for substrate, seed in itertools.product(substrates, seeds):
-                summary = run(world, substrate=substrate, seed=seed, steps=steps,
-                              progress=False).summary
-                row = {**dict(zip(keys, point)), "substrate": substrate, "seed": seed,
-                       **{f: summary[f] for f in FIELDS}}
-                writer.writerow(row)
-                fh.flush()
-                rows.append(row)
-                if echo:
-                    print(", ".join(f"{k}={row[k]}" for k in [*keys, "substrate", "seed",
-                                                              "active_final", "groups_final",
-                                                              "large_groups_final",
-                                                              "steps_to_light"]), file=sys.stderr)
+    for key in keys:
+        summary = store.get(key).summary
+        rows.append({**{k: key.params[k] for k in grid}, "substrate": key.substrate,
+                     "seed": key.seed, **{f: summary[f] for f in FIELDS}})
+    buffer = io.StringIO()
+    writer = csv.DictWriter(buffer, fieldnames=[*grid, "substrate", "seed", *FIELDS],
+                            lineterminator="\n")
+    writer.writeheader()
+    writer.writerows(rows)
+    write_atomic(out, buffer.getvalue())
     return rows
 
 

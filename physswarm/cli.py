@@ -79,6 +79,7 @@ def build_parser() -> argparse.ArgumentParser:
     p_sweep.add_argument("--steps", type=_whole("--steps", 1))
     p_sweep.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE")
     p_sweep.add_argument("--out", type=Path, required=True, help="CSV file, one row per run")
+    _add_executor_options(p_sweep)
 
     p_worlds = sub.add_parser("worlds", help="list the bundled worlds")
     p_worlds.add_argument("--keys", action="store_true", help="list every world key instead")
@@ -125,16 +126,41 @@ def format_summary(s: dict, wall_time: float, out: Path) -> str:
     return "\n".join(line for line in lines if line)
 
 
+def _add_executor_options(parser: argparse.ArgumentParser) -> None:
+    from physswarm.store import DEFAULT_STORE
+
+    parser.add_argument("--store", type=Path, default=DEFAULT_STORE,
+                        help=f"run store: finished runs are kept and never run again "
+                             f"(default {DEFAULT_STORE})")
+    parser.add_argument("--workers", type=_whole("--workers", 1),
+                        help="local worker processes (default: one per core; 1: this process)")
+    parser.add_argument("--scheduler", metavar="ADDRESS",
+                        help="run on a Dask distributed scheduler, e.g. tcp://host:8786 "
+                             "(pip install \"physswarm[cluster]\")")
+
+
+def _executor(args):
+    from physswarm.executor import Executor
+    from physswarm.store import Store
+
+    if args.scheduler and args.workers:
+        raise UsageError("--workers and --scheduler: choose one (the cluster has its own workers)")
+    return Store(args.store), Executor(workers=args.workers, scheduler=args.scheduler)
+
+
 def cmd_sweep(args) -> int:
     from physswarm import batch
 
     grid = batch.parse_grid(args.grid)
     seeds = batch.parse_seeds(args.seeds)
     substrates = batch.parse_substrates(args.substrate)
+    if args.out.is_dir():
+        raise UsageError(f"--out '{args.out}' is a folder: give a CSV file")
+    store, executor = _executor(args)
     rows = batch.sweep(args.world, grid, seeds, args.out, substrates=substrates, steps=args.steps,
-                       overrides=_overrides(args))
+                       overrides=_overrides(args), store=store, executor=executor)
     print(batch.table(rows, list(grid)))
-    print(f"wrote {args.out}")
+    print(f"wrote {args.out} (runs in the store '{args.store}')")
     return 0
 
 
@@ -343,13 +369,19 @@ def cmd_panel(args) -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
+    from physswarm.executor import BatchInterrupted
+    from physswarm.store import StoreError
+
     try:
         args = build_parser().parse_args(argv)
         return {"run": cmd_run, "sweep": cmd_sweep, "worlds": cmd_worlds, "plot": cmd_plot,
                 "panel": cmd_panel}[args.command](args)
-    except (worlds.WorldError, UsageError) as exc:
+    except (worlds.WorldError, UsageError, StoreError) as exc:
         print(f"physswarm: error: {exc}", file=sys.stderr)
         return 2
+    except BatchInterrupted as exc:
+        print(f"physswarm: {exc}; run the same command again to finish", file=sys.stderr)
+        return 130
 
 
 if __name__ == "__main__":

@@ -116,10 +116,16 @@ def _progress_bar(total: int, world: str, substrate: str, enabled: bool):
                 dynamic_ncols=True)
 
 
-def _write_atomic(path: Path, text: str) -> None:
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(text)
-    os.replace(tmp, path)
+def write_atomic(path: Path, text: str) -> None:
+    """Write a file whole or not at all (a temporary file beside it, renamed)."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    try:
+        tmp.write_text(text)
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
 
 
 def metrics_csv(rows: list[dict]) -> str:
@@ -132,8 +138,12 @@ def metrics_csv(rows: list[dict]) -> str:
     return buf.getvalue()
 
 
+def summary_json(summary: dict) -> str:
+    return json.dumps(summary, indent=2) + "\n"
+
+
 def write_outputs(out: Path, summary: dict, rows: list[dict]) -> None:
     """Write DIR/summary.json and DIR/metrics.csv (each whole, or not at all)."""
     out.mkdir(parents=True, exist_ok=True)
-    _write_atomic(out / "metrics.csv", metrics_csv(rows))
-    _write_atomic(out / "summary.json", json.dumps(summary, indent=2) + "\n")
+    write_atomic(out / "metrics.csv", metrics_csv(rows))
+    write_atomic(out / "summary.json", summary_json(summary))

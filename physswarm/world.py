@@ -254,11 +254,14 @@ def validate(raw: dict, name: str = "world", overridden: Collection[str] = ()) -
     for key in ("start", "light_source"):
         _check_cell(params, key)
     w, h = params["width"], params["height"]
+    # the wall's defaults fit the paper's 100 x 100 lattice: checked on a smaller one only when
+    # there is a wall, or when they were given
+    wall_keys = params["wall"] or not {"wall_x", "wall_gap", "wall_gap_centre"}.isdisjoint(raw)
     x0, x1 = params["wall_x"] if len(params["wall_x"]) == 2 else (0, -1)
-    if not (_int_pair(1, w)(params["wall_x"]) and x0 <= x1):
+    if wall_keys and not (_int_pair(1, w)(params["wall_x"]) and x0 <= x1):
         raise WorldError(f"world key 'wall_x' = {params['wall_x']!r} is out of range: "
                          f"must be [x0, x1] integers with 1 <= x0 <= x1 <= {w}")
-    if params["wall_gap"] >= h:
+    if wall_keys and params["wall_gap"] >= h:
         raise WorldError(f"world key 'wall_gap' = {params['wall_gap']} is out of range: "
                          f"the opening must be narrower than the wall (1..{h - 1} rows)")
     if params["substeps"] % params["move_rounds"]:
@@ -278,7 +281,7 @@ def validate(raw: dict, name: str = "world", overridden: Collection[str] = ()) -
                          f"(bond_stiffness x stretch = {fresh_load:g})")
     world = World(name, params)
     first, last = world.opening_rows
-    if first < 1 or last > h:
+    if wall_keys and (first < 1 or last > h):
         raise WorldError(f"world key 'wall_gap_centre' = {params['wall_gap_centre']} is out of range: "
                          f"the opening rows {first}..{last} must lie in 1..{h}")
     return world

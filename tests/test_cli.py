@@ -58,10 +58,12 @@ def test_bad_input_is_one_line_exit_2_nothing_written(tmp_path, args, names):
 def test_sweep_writes_one_row_per_run(tmp_path, capsys):
     out = tmp_path / "sweep.csv"
     assert cli.main(["sweep", "aggregate", "--grid", "p=0,8", "--seeds", "0-1", "--steps", "5",
-                     "--substrate", "lattice", "--out", str(out)]) == 0
+                     "--substrate", "lattice", "--out", str(out), "--store", str(tmp_path / "store")]) == 0
     with open(out) as fh:
         rows = list(csv.DictReader(fh))
-    assert [(r["p"], r["seed"]) for r in rows] == [("0", "0"), ("0", "1"), ("8", "0"), ("8", "1")]
+    # labelled with the values the runs used (p is a number: 0.0)
+    assert [(r["p"], r["seed"]) for r in rows] == [("0.0", "0"), ("0.0", "1"), ("8.0", "0"),
+                                                   ("8.0", "1")]
     assert all(r["steps_run"] == "5" and r["substrate"] == "lattice" for r in rows)
 
 
@@ -70,7 +72,7 @@ def test_sweep_sets_the_substrates_side_by_side(tmp_path, capsys):
     # the light 10 cells from the group: both substrates reach it within a few dozen steps
     assert cli.main(["sweep", "light", "--grid", "p=8", "--seeds", "1-2", "--steps", "300",
                      "--set", "light_source=[70,51]", "--substrate", "lattice,physics",
-                     "--out", str(out)]) == 0
+                     "--out", str(out), "--store", str(tmp_path / "store")]) == 0
     with open(out) as fh:
         rows = list(csv.DictReader(fh))
     assert [(r["substrate"], r["seed"]) for r in rows] == [
@@ -79,7 +81,7 @@ def test_sweep_sets_the_substrates_side_by_side(tmp_path, capsys):
     table = capsys.readouterr().out
     assert "physics / lattice median steps to the light:" in table
     assert cli.main(["sweep", "light", "--grid", "p=8", "--substrate", "lattice,nope",
-                     "--out", str(tmp_path / "never.csv")]) == 2
+                     "--out", str(tmp_path / "never.csv"), "--store", str(tmp_path / "s2")]) == 2
     assert not (tmp_path / "never.csv").exists()
 
 

@@ -1,0 +1,152 @@
+"""The run store and the executor: keys, reuse, resume after SIGKILL, executors' equivalence."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from physswarm import batch, store as stores
+from physswarm import world as worlds
+from physswarm.executor import Executor, execute
+from physswarm.store import RunKey, Store
+
+SMALL = ["R=2", "width=30", "height=30", "start=[20,15]", "light_source=[5,15]"]
+
+
+def _keys(seeds=(0, 1, 2), substrates=("lattice", "physics"), steps=25):
+    world = worlds.load("light", SMALL)
+    return [RunKey.of(world, s, seed, steps=steps) for s in substrates for seed in seeds]
+
+
+def _outputs(store: Store, keys) -> dict:
+    return {k.digest: ((store.folder(k) / "summary.json").read_bytes(),
+                       (store.folder(k) / "metrics.csv").read_bytes()) for k in keys}
+
+
+def test_a_key_names_everything_that_determines_the_result():
+    world = worlds.load("light", SMALL)
+    base = RunKey.of(world, "lattice", 0, steps=25)
+    assert base == RunKey.of(worlds.load("light", SMALL), "lattice", 0, steps=25)
+    others = [RunKey.of(world, "physics", 0, steps=25), RunKey.of(world, "lattice", 1, steps=25),
+              RunKey.of(world, "lattice", 0, steps=26),
+              RunKey.of(world, "lattice", 0, steps=25, stop_at_light=False),
+              RunKey.of(worlds.load("light", [*SMALL, "p=7"]), "lattice", 0, steps=25)]
+    assert len({base.digest, *(k.digest for k in others)}) == 6
+    assert base.params["steps"] == 25 and base.code == stores.code_version()
+
+
+def test_the_code_version_follows_the_model_source(tmp_path, monkeypatch):
+    import physswarm
+
+    root = tmp_path / "physswarm"
+    (root / "physics").mkdir(parents=True)
+    (root / "controllers").mkdir()
+    (root / "lattice.py").write_text("A = 1\n")
+    monkeypatch.setattr(physswarm, "__file__", str(root / "__init__.py"))
+    stores.code_version.cache_clear()
+    try:
+        before = stores.code_version()
+        (root / "cli.py").write_text("drawing and commands do not change results\n")
+        stores.code_version.cache_clear()
+        assert stores.code_version() == before
+        (root / "lattice.py").write_text("A = 2\n")
+        stores.code_version.cache_clear()
+        assert stores.code_version() != before
+    finally:
+        stores.code_version.cache_clear()
+
+
+def test_a_stored_run_is_not_run_again_and_reads_back_as_written(tmp_path):
+    store = Store(tmp_path / "store")
+    keys = _keys(seeds=(0,), substrates=("lattice",))
+    assert execute(keys, store, Executor(workers=1), progress=False) == 1
+    assert execute(keys, store, Executor(workers=1), progress=False) == 0
+    run = store.get(keys[0])
+    assert run.summary["steps_run"] == 25 and len(run.rows) == 26
+    assert json.loads((store.folder(keys[0]) / "key.json").read_text())["seed"] == 0
+    assert not any((tmp_path / "store" / "tmp").iterdir())
+
+
+def test_in_process_local_pool_and_dask_give_byte_identical_runs(tmp_path):
+    distributed = pytest.importorskip("dask.distributed")
+    keys = _keys()
+    outputs = []
+    for name, executor in [("one", Executor(workers=1)), ("pool", Executor(workers=2))]:
+        store = Store(tmp_path / name)
+        execute(keys, store, executor, progress=False)
+        outputs.append(_outputs(store, keys))
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  dashboard_address=None) as cluster:
+        store = Store(tmp_path / "dask")
+        execute(keys, store, Executor(scheduler=cluster.scheduler_address), progress=False)
+        outputs.append(_outputs(store, keys))
+    assert outputs[0] == outputs[1] == outputs[2]
+    assert len(outputs[0]) == 6
+
+
+def test_an_interrupted_run_is_never_stored(tmp_path, monkeypatch):
+    from physswarm import executor as executors
+
+    store = Store(tmp_path / "store")
+    keys = _keys(seeds=(0, 1), substrates=("lattice",))
+    real = executors.execute_key
+
+    def interrupted_second(key, media=None):
+        summary, rows, _, folder = real(key, media)
+        return summary, rows, key.seed == 1, folder
+
+    monkeypatch.setattr(executors, "execute_key", interrupted_second)
+    with pytest.raises(executors.BatchInterrupted, match="stopped after 1 of 2 runs"):
+        execute(keys, store, Executor(workers=1), progress=False)
+    assert store.has(keys[0]) and not store.has(keys[1])
+
+
+SWEEP = ["light", "--substrate", "lattice,physics", "--grid", "p=0,8", "--seeds", "0-2",
+         "--steps", "40", *(a for s in SMALL for a in ("--set", s))]
+
+
+def _sweep(store: Path, out: Path, workers: int = 2, **kwargs):
+    return subprocess.Popen(
+        [sys.executable, "-m", "physswarm.cli", "sweep", *SWEEP, "--store", str(store),
+         "--out", str(out), "--workers", str(workers)],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, **kwargs)
+
+
+def test_a_sweep_killed_with_sigkill_resumes_and_its_table_equals_an_uninterrupted_one(tmp_path):
+    whole = _sweep(tmp_path / "whole", tmp_path / "whole.csv", workers=1)
+    table, _ = whole.communicate(timeout=300)
+    assert whole.returncode == 0
+
+    killed = _sweep(tmp_path / "store", tmp_path / "part.csv", start_new_session=True)
+    runs = tmp_path / "store" / "runs"
+    deadline = time.time() + 240
+    while time.time() < deadline and len(list(runs.glob("*/summary.json"))) < 3:
+        time.sleep(0.05)
+    os.killpg(killed.pid, signal.SIGKILL)  # the sweep and its workers, mid-battery
+    killed.wait()
+    stored = len(list(runs.glob("*/summary.json")))
+    assert 3 <= stored < 12, "the kill did not land mid-battery"
+    assert not (tmp_path / "part.csv").exists()
+
+    again = _sweep(tmp_path / "store", tmp_path / "part.csv")
+    resumed_table, log = again.communicate(timeout=300)
+    assert again.returncode == 0
+    assert log.count(" seed ") == 12 - stored  # only the missing runs ran
+    assert (tmp_path / "part.csv").read_bytes() == (tmp_path / "whole.csv").read_bytes()
+    assert resumed_table.splitlines()[:-1] == table.splitlines()[:-1]  # the last: its paths
+
+    nothing = _sweep(tmp_path / "store", tmp_path / "part.csv")
+    _, log = nothing.communicate(timeout=300)
+    assert nothing.returncode == 0 and " seed " not in log  # nothing left to run
+
+
+def test_repeated_grid_keys_and_steps_twice_are_errors():
+    with pytest.raises(worlds.WorldError, match="'p' is given twice"):
+        batch.parse_grid(["p=0,8", "p=4"])
+    with pytest.raises(worlds.WorldError, match="'steps' either in --grid or as --steps"):
+        batch.plan("light", {"steps": [1, 2]}, [0], steps=5)
