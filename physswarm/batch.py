@@ -75,7 +75,8 @@ def plan(world_name: str, grid: dict[str, list], seeds: list[int], substrates=("
     if steps is not None and "steps" in grid:
         raise worlds.WorldError("give 'steps' either in --grid or as --steps, not both")
     points = itertools.product(*grid.values())
-    plans = [worlds.load(world_name, [*overrides, *(f"{k}={_toml(v)}" for k, v in zip(grid, p))])
+    plans = [worlds.load(world_name, [*overrides, *(f"{k}={worlds.toml_value(v)}"
+                                                    for k, v in zip(grid, p))])
              for p in points]
     return [RunKey.of(world, substrate, seed, steps=steps)
             for world in plans for substrate in substrates for seed in seeds]
@@ -137,11 +138,3 @@ def table(rows: list[dict], keys: list[str]) -> str:
 def _mean(runs: list[dict], field: str) -> float:
     values = [r[field] for r in runs if r[field] is not None]
     return float(np.mean(values)) if values else float("nan")
-
-
-def _toml(value) -> str:
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, str):
-        return f'"{value}"'
-    return repr(value)

@@ -19,7 +19,6 @@ is written.
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from pathlib import Path
 
@@ -81,6 +80,25 @@ def build_parser() -> argparse.ArgumentParser:
     p_sweep.add_argument("--out", type=Path, required=True, help="CSV file, one row per run")
     _add_executor_options(p_sweep)
 
+    p_validate = sub.add_parser("validate", help="run the paper's claims on both substrates and "
+                                                 "write a report")
+    p_validate.add_argument("--quick", action="store_true",
+                            help="only the cheaper claims (quick = true), with fewer seeds")
+    p_validate.add_argument("--seeds", type=_whole("--seeds", 1),
+                            help="seeds per sample for every claim (default: each claim's own)")
+    p_validate.add_argument("--substrate", default="lattice,physics", metavar="NAME[,NAME]",
+                            help="substrate(s) (default lattice,physics)")
+    p_validate.add_argument("--claims", type=Path, metavar="FILE",
+                            help="claims file (default: the paper's, worlds/claims/paper.toml)")
+    p_validate.add_argument("--no-videos", action="store_true",
+                            help="no videos or panels in the report (the runs only)")
+    p_validate.add_argument("--out", type=Path, required=True, help="report folder")
+    _add_executor_options(p_validate)
+
+    p_report = sub.add_parser("report", help="rebuild the validation report from a store")
+    p_report.add_argument("store", type=Path, metavar="STORE")
+    p_report.add_argument("--out", type=Path, required=True, help="report folder")
+
     p_worlds = sub.add_parser("worlds", help="list the bundled worlds")
     p_worlds.add_argument("--keys", action="store_true", help="list every world key instead")
     p_worlds.add_argument("--controller", metavar="NAME", default=registry.DEFAULT_CONTROLLER,
@@ -90,7 +108,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 def _overrides(args) -> list[str]:
     """--set overrides, with --controller as the world key it stands for."""
-    chosen = [] if args.controller is None else [f"controller={json.dumps(args.controller)}"]
+    chosen = [] if args.controller is None else [f"controller={worlds.toml_value(args.controller)}"]
     return [*args.overrides, *chosen]
 
 
@@ -124,6 +142,54 @@ def format_summary(s: dict, wall_time: float, out: Path) -> str:
         f"  wrote {out}/summary.json and {out}/metrics.csv",
     ]
     return "\n".join(line for line in lines if line)
+
+
+def cmd_validate(args) -> int:
+    from physswarm import batch, claims, validate
+
+    text, path = claims.read(args.claims)
+    substrates = tuple(batch.parse_substrates(args.substrate))
+    battery = validate.Battery(text, path, substrates, args.quick, args.seeds)
+    battery.claims()  # a malformed claims file is an error before anything runs
+    store, executor = _executor(args)
+    _report_folder(args.out)
+    media = None
+    if not args.no_videos:
+        from physswarm.report import media_for
+
+        media = media_for(battery)
+    validate.run_battery(battery, store, executor, media=media)
+    return _write_report(store, args.out)
+
+
+def cmd_report(args) -> int:
+    from physswarm.store import Store
+
+    if not (args.store / "runs").is_dir():
+        raise UsageError(f"'{args.store}' is not a run store (no runs/ folder)")
+    _report_folder(args.out)
+    return _write_report(Store(args.store), args.out)
+
+
+def _report_folder(out: Path) -> None:
+    if out.exists() and not out.is_dir():
+        raise UsageError(f"--out '{out}' exists and is not a folder")
+
+
+def _write_report(store, out: Path) -> int:
+    from physswarm import report, validate
+
+    battery, record = validate.recorded_battery(store)
+    results = validate.evaluate(battery, store)
+    validate.write_tables(results, out)
+    page = report.build(results, battery, record, store, out)
+    width = max(len(r["id"]) for r in results)
+    for r in results:
+        verdicts = "  ".join(f"{s}: {e['verdict']['verdict']:12s}"
+                             for s, e in r["substrates"].items())
+        print(f"{r['id']:{width}s}  {verdicts}")
+    print(f"wrote {page}, {out / 'claims.csv'} and {out / 'claims.json'}")
+    return 0
 
 
 def _add_executor_options(parser: argparse.ArgumentParser) -> None:
@@ -369,14 +435,16 @@ def cmd_panel(args) -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
+    from physswarm.claims import ClaimError
     from physswarm.executor import BatchInterrupted
     from physswarm.store import StoreError
 
     try:
         args = build_parser().parse_args(argv)
         return {"run": cmd_run, "sweep": cmd_sweep, "worlds": cmd_worlds, "plot": cmd_plot,
-                "panel": cmd_panel}[args.command](args)
-    except (worlds.WorldError, UsageError, StoreError) as exc:
+                "panel": cmd_panel, "validate": cmd_validate,
+                "report": cmd_report}[args.command](args)
+    except (worlds.WorldError, UsageError, StoreError, ClaimError) as exc:
         print(f"physswarm: error: {exc}", file=sys.stderr)
         return 2
     except BatchInterrupted as exc:

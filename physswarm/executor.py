@@ -51,14 +51,14 @@ class BatchInterrupted(Exception):
     """The batch was stopped (Ctrl-C or a signal); finished runs are in the store."""
 
 
-def execute_key(key: RunKey, media: Media | None = None) -> tuple[str, str, bool, str | None]:
-    """Run one key: (summary.json text, metrics.csv text, interrupted, media folder or None)."""
+def execute_key(key: RunKey, media: Media | None = None) -> tuple[str, str, bool, float, str | None]:
+    """Run one key: (summary.json text, metrics.csv text, interrupted, seconds, media folder)."""
     folder = Path(tempfile.mkdtemp(prefix="physswarm-media-")) if media else None
     observers = media.observers(key, folder) if media else []
     result = run(key.to_world(), substrate=key.substrate, seed=key.seed, progress=False,
                  observers=observers)
     return (summary_json(result.summary), metrics_csv(result.rows),
-            result.summary["interrupted"], None if folder is None else str(folder))
+            result.summary["interrupted"], result.wall_time, None if folder is None else str(folder))
 
 
 def execute(keys: list[RunKey], store: Store, executor: Executor = Executor(),
@@ -74,10 +74,10 @@ def execute(keys: list[RunKey], store: Store, executor: Executor = Executor(),
     done = 0
     try:
         with closing(_results(todo, executor, media)) as results:
-            for key, (summary, rows_csv, interrupted, folder) in results:
+            for key, (summary, rows_csv, interrupted, seconds, folder) in results:
                 if interrupted:  # a worker stopped by the same Ctrl-C: not a result
                     raise KeyboardInterrupt
-                store.put(key, summary, rows_csv, None if folder is None else Path(folder))
+                store.put(key, summary, rows_csv, seconds, None if folder is None else Path(folder))
                 done += 1
                 report.update(key)
     except KeyboardInterrupt:

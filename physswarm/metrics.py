@@ -12,6 +12,7 @@ from functools import lru_cache
 import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
+from scipy.stats import rankdata
 
 from physswarm.snapshot import Scene, Snapshot
 
@@ -80,6 +81,29 @@ def light_reached(snapshot: Snapshot, scene: Scene) -> bool:
         return False
     d = np.linalg.norm(snapshot.positions[snapshot.active] - np.asarray(scene.light), axis=1)
     return bool(d.min() <= scene.reach_radius)
+
+
+def potential_rho(positions: np.ndarray, potential: np.ndarray) -> float:
+    """Spearman rank correlation of potential against distance from the centroid (Fig. 5:
+    negative when the potential rises towards the group's centre); 0 when either is constant."""
+    if len(positions) < 3:
+        return 0.0
+    distance = np.linalg.norm(positions - positions.mean(axis=0), axis=1)
+    a, b = rankdata(distance), rankdata(potential)
+    a, b = a - a.mean(), b - b.mean()
+    norm = np.sqrt((a * a).sum() * (b * b).sum())
+    return float((a * b).sum() / norm) if norm > 0 else 0.0
+
+
+def final(snapshot: Snapshot) -> dict:
+    """Run-level figures of the last snapshot that the per-step rows do not hold."""
+    active = snapshot.active
+    return {
+        "potential_rho_final": potential_rho(snapshot.positions[active],
+                                             snapshot.potential[active]),
+        # a net (Fig. 10B) has thin strands: fewer neighbours per module than round spots
+        "neighbours_final": 2.0 * len(snapshot.contacts) / max(int(active.sum()), 1),
+    }
 
 
 def row(snapshot: Snapshot, scene: Scene) -> dict:

@@ -99,6 +99,7 @@ def run(world: World, substrate: str = DEFAULT_SUBSTRATE, seed: int = 0, steps: 
         "params": world.params,
         "modules_initial": rows[0]["active"],
         **metrics.summary(rows),
+        **metrics.final(snap),
         "interrupted": interrupted,
     }
     result = RunResult(summary, rows, time.perf_counter() - started)

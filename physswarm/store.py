@@ -119,10 +119,10 @@ class Store:
         """The keys not yet in the store (or stored without `files`), each once, in order."""
         return [key for key in dict.fromkeys(keys) if not self.has(key, files)]
 
-    def put(self, key: RunKey, summary_json: str, metrics_csv: str,
+    def put(self, key: RunKey, summary_json: str, metrics_csv: str, seconds: float,
             media: Path | None = None) -> None:
-        """Store a finished run: its outputs (and a folder of media files, moved in) appear
-        in the store at once, or not at all."""
+        """Store a finished run and the seconds it took: its outputs (and a folder of media
+        files, moved in) appear in the store at once, or not at all."""
         final = self.folder(key)
         tmp = self.root / "tmp" / f"{key.digest}-{uuid.uuid4().hex[:8]}"
         try:
@@ -130,6 +130,7 @@ class Store:
             (tmp / "key.json").write_text(json.dumps(key.as_dict(), indent=2) + "\n")
             (tmp / "summary.json").write_text(summary_json)
             (tmp / "metrics.csv").write_text(metrics_csv)
+            (tmp / "timing.json").write_text(json.dumps({"seconds": seconds}) + "\n")
             if media is not None:
                 for item in sorted(media.iterdir()):
                     shutil.move(str(item), tmp / item.name)
@@ -150,6 +151,13 @@ class Store:
         except (OSError, ValueError) as exc:
             raise StoreError(f"run '{folder}' in the store cannot be read: {exc}") from None
         return StoredRun(key, summary, rows)
+
+    def seconds(self, key: RunKey) -> float:
+        """How long the stored run took to run (0 if not recorded)."""
+        try:
+            return float(json.loads((self.folder(key) / "timing.json").read_text())["seconds"])
+        except (OSError, ValueError, KeyError):
+            return 0.0
 
     def keys(self) -> list[RunKey]:
         """Every run in the store (for rebuilding a report without its plan)."""

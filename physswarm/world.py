@@ -8,6 +8,7 @@ the controller's by the controller (its ``KEYS``); `schema` joins them and
 
 from __future__ import annotations
 
+import json
 import math
 import tomllib
 from dataclasses import dataclass
@@ -182,6 +183,15 @@ def parse_override(text: str) -> tuple[str, Any]:
     except tomllib.TOMLDecodeError:
         parsed = value.strip()
     return key, parsed
+
+
+def toml_value(value: Any) -> str:
+    """A value as TOML text, for a ``KEY=VALUE`` override."""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, str):
+        return json.dumps(value)  # a JSON string is a TOML basic string
+    return repr(value)
 
 
 def _type_ok(value: Any, kind) -> bool:

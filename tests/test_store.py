@@ -97,8 +97,8 @@ def test_an_interrupted_run_is_never_stored(tmp_path, monkeypatch):
     real = executors.execute_key
 
     def interrupted_second(key, media=None):
-        summary, rows, _, folder = real(key, media)
-        return summary, rows, key.seed == 1, folder
+        summary, rows, _, seconds, folder = real(key, media)
+        return summary, rows, key.seed == 1, seconds, folder
 
     monkeypatch.setattr(executors, "execute_key", interrupted_second)
     with pytest.raises(executors.BatchInterrupted, match="stopped after 1 of 2 runs"):
