@@ -66,25 +66,38 @@ def font(px: int) -> pygame.font.Font:
     return pygame.font.Font(None, px)
 
 
-def _disk_sprite(radius: float, fill, edge) -> tuple[pygame.Surface, float]:
-    """An anti-aliased disk of `radius` pixels with a one-pixel `edge`, as an alpha sprite.
+def _disk_sprites(radius: float, colours) -> tuple[list[pygame.Surface], float]:
+    """Anti-aliased disks of `radius` pixels, one per (fill, edge) pair of `colours` (the edge
+    one pixel wide), as alpha sprites.
 
-    Returns (sprite, offset of its centre from its corner). Coverage is found by 4 x 4
-    supersampling, because pygame's own circles round the radius down to whole pixels.
+    Returns (sprites, offset of their centre from their corner). Coverage is found by 4 x 4
+    supersampling, because pygame's own circles round the radius down to whole pixels; it is
+    found once for all the colours.
     """
     side = 2 * int(np.ceil(radius)) + 2
     centre = side / 2
     sub = (np.arange(side * 4) + 0.5) / 4 - centre
     d = np.hypot(sub[:, None], sub[None, :])  # [x, y] like pygame's surfarray
-    inside = d <= radius
-    colour = np.where((d <= radius - 1.0)[..., None], np.asarray(fill, float), np.asarray(edge, float))
-    cover = inside.reshape(side, 4, side, 4).mean(axis=(1, 3))
-    summed = (colour * inside[..., None]).reshape(side, 4, side, 4, 3).sum(axis=(1, 3))
-    rgb = summed / np.maximum(cover * 16, 1)[..., None]
-    sprite = pygame.Surface((side, side), pygame.SRCALPHA)
-    pygame.surfarray.pixels3d(sprite)[...] = np.round(rgb).astype(np.uint8)
-    pygame.surfarray.pixels_alpha(sprite)[...] = np.round(cover * 255).astype(np.uint8)
-    return sprite, centre
+    inside = (d <= radius).reshape(side, 4, side, 4)
+    filled = (d <= radius - 1.0).reshape(side, 4, side, 4)
+    cover = inside.mean(axis=(1, 3))
+    # Share of a pixel's covered samples that are fill rather than edge.
+    fill_share = (filled.sum(axis=(1, 3)) / np.maximum(inside.sum(axis=(1, 3)), 1))[..., None]
+    alpha = np.round(cover * 255).astype(np.uint8)
+    sprites = []
+    for fill, edge in colours:
+        rgb = fill_share * np.asarray(fill, float) + (1 - fill_share) * np.asarray(edge, float)
+        sprite = pygame.Surface((side, side), pygame.SRCALPHA)
+        pygame.surfarray.pixels3d(sprite)[...] = np.round(rgb).astype(np.uint8)
+        pygame.surfarray.pixels_alpha(sprite)[...] = alpha
+        sprites.append(sprite)
+    return sprites, centre
+
+
+def _disk_sprite(radius: float, fill, edge) -> tuple[pygame.Surface, float]:
+    """One disk of `_disk_sprites`: (sprite, offset of its centre from its corner)."""
+    sprites, centre = _disk_sprites(radius, [(fill, edge)])
+    return sprites[0], centre
 
 
 def _mark_radius(module_radius: float) -> float:
@@ -128,11 +141,15 @@ class Renderer:
         width, height = self.size
         self._pad = max(4, height // 60)
         self._legend_w = max(60, width // 7)
-        box_w = width - self._legend_w - 3 * self._pad
-        box_h = height - 2 * self._pad
+        self._box_size = (width - self._legend_w - 3 * self._pad, height - 2 * self._pad)
         # The whole world by default: every module disk and wall fits (lattice centres start at 0).
         r = scene.radius
-        self._view = self.view or (-r, -r, scene.size[0], scene.size[1])
+        self._set_window(self.view or (-r, -r, scene.size[0], scene.size[1]))
+
+    def _set_window(self, view: tuple[float, float, float, float]) -> None:
+        """Show the `view` part of the world, as large as the box allows, centred in it."""
+        box_w, box_h = self._box_size
+        self._view = view
         view_w, view_h = self._view[2] - self._view[0], self._view[3] - self._view[1]
         self._scale = min(box_w / view_w, box_h / view_h)
         self._origin = (self._pad + (box_w - view_w * self._scale) / 2,
@@ -156,31 +173,39 @@ class Renderer:
     def _prepare(self, scene: Scene) -> None:
         self._scene = scene
         self._layout(scene)
-        rpx = scene.radius * self._scale
         self._levels = potential_colours()
-        self._active_sprites = [_disk_sprite(rpx, tuple(int(v) for v in c), _darker(c))[0]
-                                for c in self._levels]
-        self._dormant_sprite, self._sprite_centre = _disk_sprite(rpx, DORMANT, DORMANT_EDGE)
-        self._marks = {code: _disk_sprite(_mark_radius(rpx), colour, colour)[0]
-                       for code, colour in ((LIGHT_SHADOWED, MODULE_SHADOW_MARK),
-                                            (LIGHT_NONE, WALL_SHADOW_MARK))}
+        self._sprite_radius: float | None = None
+        self._size_sprites(scene.radius * self._scale)
         self._font = font(max(12, self.size[1] // 34))
         self._small = font(max(11, self.size[1] // 44))
         self._base = self._draw_base(scene)
 
+    def _size_sprites(self, rpx: float) -> None:
+        """Module disks and shadow marks for a module radius of `rpx` pixels (unless they are
+        of that radius already)."""
+        if rpx == self._sprite_radius:
+            return
+        self._sprite_radius = rpx
+        colours = [(tuple(int(v) for v in c), _darker(c)) for c in self._levels]
+        sprites, self._sprite_centre = _disk_sprites(rpx, colours + [(DORMANT, DORMANT_EDGE)])
+        self._active_sprites, self._dormant_sprite = sprites[:-1], sprites[-1]
+        marks = ((LIGHT_SHADOWED, MODULE_SHADOW_MARK), (LIGHT_NONE, WALL_SHADOW_MARK))
+        dots = _disk_sprites(_mark_radius(rpx), [(colour, colour) for _, colour in marks])[0]
+        self._marks = {code: dot for (code, _), dot in zip(marks, dots)}
+
     def _draw_base(self, scene: Scene) -> pygame.Surface:
-        """Background, world frame, walls and the static part of the legend."""
+        """Background, world frame and the static part of the legend."""
         base = pygame.Surface(self.size)
         base.fill(BACKGROUND)
         pygame.draw.rect(base, FRAME_LINE, self._box.inflate(2, 2), 1)
-        base.set_clip(self._box)
-        for wx0, wy0, wx1, wy1 in np.asarray(scene.walls, dtype=float).reshape(-1, 4):
-            (px0, py1), (px1, py0) = self.to_pixels(scene, [(wx0, wy0), (wx1, wy1)])
-            pygame.draw.rect(base, WALL, pygame.Rect(round(px0), round(py0),
-                                                     round(px1 - px0), round(py1 - py0)))
-        base.set_clip(None)
         self._draw_legend(base, scene)
         return base
+
+    def _draw_walls(self, surf: pygame.Surface, scene: Scene) -> None:
+        for wx0, wy0, wx1, wy1 in np.asarray(scene.walls, dtype=float).reshape(-1, 4):
+            (px0, py1), (px1, py0) = self.to_pixels(scene, [(wx0, wy0), (wx1, wy1)])
+            pygame.draw.rect(surf, WALL, pygame.Rect(round(px0), round(py0),
+                                                     round(px1 - px0), round(py1 - py0)))
 
     def _draw_legend(self, surf: pygame.Surface, scene: Scene) -> None:
         width, height = self.size
@@ -259,6 +284,7 @@ class Renderer:
         active_rows = np.flatnonzero(active).tolist()
         sprites = self._active_sprites
         surf.set_clip(self._box)
+        self._draw_walls(surf, scene)
         surf.fblits([(self._dormant_sprite, corner[i]) for i in dormant_rows]
                     + [(sprites[lv], corner[i]) for i, lv in zip(active_rows, level[active].tolist())])
         if self.bonds and len(snapshot.contacts):
