@@ -50,6 +50,25 @@ LEVELS = 64
 #: Longest contact drawn as a bond, in diameters: longer ones wrap round the periodic lattice.
 MAX_BOND = 1.5
 
+#: The view that follows the group (Renderer(view=FOLLOW), `physswarm run --view follow`).
+FOLLOW = "follow"
+#: The follow view never draws a module smaller than this, in pixels per module diameter: enough
+#: to tell the modules of a group apart.
+FOLLOW_MIN_PX_PER_DIAMETER = 12
+#: ... and zooms in to at most this many times that, so that a small group keeps some surroundings.
+FOLLOW_MAX_ZOOM = 2.0
+#: Room it leaves round the group and the light, in module diameters: more than the window lags
+#: behind a group on the move, so that the group does not push the window's edge.
+FOLLOW_MARGIN = 4.0
+#: Part of the way to its target that the follow window goes per control step (a time constant
+#: of 40 steps, 4 frames at the default stride): it glides instead of jumping each time a module
+#: at the group's edge moves.
+FOLLOW_EASE = 0.025
+#: Fastest pan of the follow window per control step, as a fraction of its width, and fastest
+#: zoom, as a relative change of scale: a change of target (the light coming into reach) is a
+#: pan and zoom over several frames, not a cut.
+FOLLOW_MAX_RATE = 0.005
+
 
 def potential_colours(levels: int = LEVELS) -> np.ndarray:
     """(levels, 3) uint8 colours of the potential scale, low to high."""
@@ -72,7 +91,7 @@ def _disk_sprites(radius: float, colours) -> tuple[list[pygame.Surface], float]:
 
     Returns (sprites, offset of their centre from their corner). Coverage is found by 4 x 4
     supersampling, because pygame's own circles round the radius down to whole pixels; it is
-    found once for all the colours.
+    found once for all the colours, as the follow view redraws every level when it zooms.
     """
     side = 2 * int(np.ceil(radius)) + 2
     centre = side / 2
@@ -109,26 +128,114 @@ def _darker(colour, factor: float = 0.6) -> tuple[int, int, int]:
     return tuple(int(c * factor) for c in colour)
 
 
+class FollowWindow:
+    """The part of the world the follow view shows, chosen frame by frame from the snapshot.
+
+    Its target is the group (the active modules; every module if none is active) with
+    FOLLOW_MARGIN round it, joined by the light source and its reach circle when group and light
+    fit at the minimum scale of FOLLOW_MIN_PX_PER_DIAMETER (the light joins once they fit with
+    the margin, and stays while they fit without it, so that it does not flicker in and out),
+    at the scale that fills the box with it, between that minimum and FOLLOW_MAX_ZOOM times it.
+    The window eases towards the target, per control step since the previous frame FOLLOW_EASE
+    of the way and no faster than FOLLOW_MAX_RATE, so that it glides instead of jittering; it
+    depends only on the snapshots given, in order, so the same run gives the same windows.
+    A module of the group is never left out while the group fits at the minimum scale (the
+    window then shifts or zooms out at once); the scale never falls below the minimum: a group
+    too large for it is centred with its edges cut off.
+
+    box:    (width, height) in pixels that the window fills (a window has the box's shape).
+    radius: module radius in world units.
+    """
+
+    def __init__(self, box: tuple[float, float], radius: float):
+        self.box = np.asarray(box, dtype=float)
+        self.radius = radius
+        #: Pixels per world unit at FOLLOW_MIN_PX_PER_DIAMETER.
+        self.min_scale = FOLLOW_MIN_PX_PER_DIAMETER / (2 * radius)
+        # (step, centre, scale, light joined) of the previous frame; None before the first one.
+        self._last: tuple[int, np.ndarray, float, bool] | None = None
+
+    def fit(self, lo: np.ndarray, hi: np.ndarray) -> float:
+        """Pixels per world unit at which the extent lo .. hi just fills the box."""
+        return float(np.min(self.box / np.maximum(hi - lo, 1e-9)))
+
+    def window(self, centre: np.ndarray, scale: float) -> tuple[float, float, float, float]:
+        """(x0, y0, x1, y1) of the box's shape round `centre` at `scale` pixels per unit."""
+        half = self.box / (2 * scale)
+        return (*(centre - half).tolist(), *(centre + half).tolist())
+
+    def update(self, snapshot: Snapshot, scene: Scene) -> tuple[float, float, float, float]:
+        """The window of `snapshot`'s frame; a step before the previous frame's starts afresh."""
+        r = self.radius
+        positions = np.asarray(snapshot.positions, dtype=float).reshape(-1, 2)
+        active = np.asarray(snapshot.active, dtype=bool)
+        group = positions[active] if active.any() else positions
+        if len(group):
+            lo, hi = group.min(axis=0) - r, group.max(axis=0) + r
+        else:
+            lo, hi = np.array([-r, -r]), np.asarray(scene.size, dtype=float)
+        last = self._last if self._last is not None and snapshot.step >= self._last[0] else None
+        target_lo, target_hi, joined = lo, hi, False
+        if scene.light is not None:
+            light = np.asarray(scene.light, dtype=float)
+            both_lo = np.minimum(lo, light - scene.reach_radius)
+            both_hi = np.maximum(hi, light + scene.reach_radius)
+            slack = 0.0 if last is not None and last[3] else FOLLOW_MARGIN
+            joined = self.fit(both_lo - slack, both_hi + slack) >= self.min_scale
+            if joined:
+                target_lo, target_hi = both_lo, both_hi
+        target_lo, target_hi = target_lo - FOLLOW_MARGIN, target_hi + FOLLOW_MARGIN
+        target_scale = float(np.clip(self.fit(target_lo, target_hi), self.min_scale,
+                                     FOLLOW_MAX_ZOOM * self.min_scale))
+        target_centre = (target_lo + target_hi) / 2
+        if last is None:
+            centre, scale = target_centre, target_scale
+        else:
+            steps, centre, scale = snapshot.step - last[0], last[1], last[2]
+            part = 1.0 - (1.0 - FOLLOW_EASE) ** steps
+            rate = FOLLOW_MAX_RATE * steps
+            pan = part * (target_centre - centre)
+            pan_limit = rate * self.box[0] / scale
+            length = float(np.hypot(*pan))
+            if length > pan_limit:
+                pan *= pan_limit / length
+            centre = centre + pan
+            scale *= float(np.exp(np.clip(part * np.log(target_scale / scale), -rate, rate)))
+        # The whole group in view, if it fits at the minimum scale.
+        scale = min(scale, max(self.fit(lo, hi), self.min_scale))
+        half = self.box / (2 * scale)
+        centre = np.where(hi - lo > 2 * half, (lo + hi) / 2, np.clip(centre, hi - half, lo + half))
+        self._last = (snapshot.step, centre, scale, joined)
+        return self.window(centre, scale)
+
+
 class Renderer:
     """Draws snapshots of one scene into RGB frames of `size` (width, height) pixels.
 
     bonds:   also draw the snapshot's contacts (lattice faces / physics joints) as lines.
     caption: text shown under the step number (e.g. world, substrate, seed).
-    view:    (x0, y0, x1, y1) part of the world to show, in diameters (default: all of it).
+    view:    (x0, y0, x1, y1) part of the world to show, in diameters (default: all of it), or
+             FOLLOW ("follow"): a window that follows the group and the light (FollowWindow),
+             its modules drawn at FOLLOW_MIN_PX_PER_DIAMETER or more. A follow renderer keeps
+             the window of its previous frame: use one per run, frames in step order.
     """
 
     def __init__(self, size: tuple[int, int] = DEFAULT_SIZE, bonds: bool = False, caption: str = "",
-                 view: tuple[float, float, float, float] | None = None):
+                 view: tuple[float, float, float, float] | str | None = None):
         width, height = size
         if width < 32 or height < 32:
             raise ValueError(f"frame size {width}x{height} is too small (at least 32x32)")
         self.size = (int(width), int(height))
         self.bonds = bonds
         self.caption = caption
-        if view is not None and not (view[0] < view[2] and view[1] < view[3]):
+        if isinstance(view, str):
+            if view != FOLLOW:
+                raise ValueError(f"view '{view}' must be '{FOLLOW}' or (x0, y0, x1, y1)")
+        elif view is not None and not (view[0] < view[2] and view[1] < view[3]):
             raise ValueError(f"view {view} must be (x0, y0, x1, y1) with x0 < x1 and y0 < y1")
         self.view = view
         self._scene: Scene | None = None
+        self._follow: FollowWindow | None = None
         # Byte order B, G, R, X on any machine, so a frame is one fast colour conversion away.
         masks = ((0xFF0000, 0xFF00, 0xFF, 0) if sys.byteorder == "little"
                  else (0xFF00, 0xFF0000, 0xFF000000, 0))
@@ -137,14 +244,22 @@ class Renderer:
     # --- geometry ---------------------------------------------------------------------------
 
     def _layout(self, scene: Scene) -> None:
-        """Place the world box and the legend strip; fix the world -> pixel transform."""
+        """Place the world box and the legend strip; fix the world -> pixel transform (until the
+        first frame, for a follow view)."""
         width, height = self.size
         self._pad = max(4, height // 60)
         self._legend_w = max(60, width // 7)
         self._box_size = (width - self._legend_w - 3 * self._pad, height - 2 * self._pad)
         # The whole world by default: every module disk and wall fits (lattice centres start at 0).
         r = scene.radius
-        self._set_window(self.view or (-r, -r, scene.size[0], scene.size[1]))
+        world = (-r, -r, scene.size[0], scene.size[1])
+        if isinstance(self.view, str):  # FOLLOW, as __init__ checked
+            self._follow = FollowWindow(self._box_size, r)
+            lo, hi = np.array(world[:2]), np.array(world[2:])
+            self._set_window(self._follow.window((lo + hi) / 2, self._follow.fit(lo, hi)))
+        else:
+            self._follow = None
+            self._set_window(self.view or world)
 
     def _set_window(self, view: tuple[float, float, float, float]) -> None:
         """Show the `view` part of the world, as large as the box allows, centred in it."""
@@ -158,9 +273,20 @@ class Renderer:
         self._box = pygame.Rect(round(self._origin[0]), round(self._origin[1]),
                                 round(view_w * self._scale), round(view_h * self._scale))
 
+    @property
+    def window(self) -> tuple[float, float, float, float]:
+        """(x0, y0, x1, y1) part of the world shown, in diameters (a follow view's changes with
+        each frame)."""
+        return self._view
+
+    @property
+    def px_per_diameter(self) -> float:
+        """Pixels per module diameter in the last frame drawn."""
+        return self._diameter * self._scale
+
     def to_pixels(self, scene: Scene, points) -> np.ndarray:
         """(n, 2) pixel coordinates (x right, y down; pixel (i, j) covers [i, i+1) x [j, j+1))
-        of world points (x right, y up)."""
+        of world points (x right, y up), in the window of the last frame drawn."""
         if scene is not self._scene:
             self._prepare(scene)
         pts = np.asarray(points, dtype=float).reshape(-1, 2)
@@ -172,6 +298,7 @@ class Renderer:
 
     def _prepare(self, scene: Scene) -> None:
         self._scene = scene
+        self._diameter = 2 * scene.radius
         self._layout(scene)
         self._levels = potential_colours()
         self._sprite_radius: float | None = None
@@ -225,8 +352,10 @@ class Renderer:
         self._bar_label_x = left
         surf.blit(self._small.render("0", True, TEXT), (left + bar_w + 4, self._bar_top + bar_h - line))
         y = self._bar_top + bar_h + line
-        # Swatches are drawn like the modules, but no taller than a line of text.
-        r = min(scene.radius * self._scale, 0.4 * line)
+        # Swatches are drawn like the modules (in a follow view, at its smallest), but no taller
+        # than a line of text.
+        scale = self._scale if self._follow is None else self._follow.min_scale
+        r = min(scene.radius * scale, 0.4 * line)
         example = tuple(int(v) for v in self._levels[LEVELS * 3 // 4])
         active, centre = _disk_sprite(r, example, _darker(example))
         swatches = [(active, "active"), (_disk_sprite(r, DORMANT, DORMANT_EDGE)[0], "dormant")]
@@ -270,6 +399,10 @@ class Renderer:
         """The frame of `snapshot`: (height, width, 3) uint8 RGB."""
         if scene is not self._scene:
             self._prepare(scene)
+        if self._follow is not None:
+            self._set_window(self._follow.update(snapshot, scene))
+            # In whole eighths of a pixel, so that no new sprites are drawn once the scale settles.
+            self._size_sprites(round(scene.radius * self._scale * 8) / 8)
         surf = self._surface
         surf.blit(self._base, (0, 0))
         corner = self.to_pixels(scene, snapshot.positions) - self._sprite_centre
