@@ -4,7 +4,7 @@
                         [--steps N] [--set KEY=VALUE ...] [--out DIR] [--no-stop-at-light]
                         [--video [PATH]] [--video-every K] [--fps F] [--size WxH]
                         [--codec auto|h264|mp4v] [--snapshots S1,S2,...] [--bonds]
-                        [--view X0,Y0,X1,Y1]
+                        [--view X0,Y0,X1,Y1|follow]
     physswarm plot RUN_DIR [RUN_DIR ...] [--out PNG] [--size WxH] [--label TEXT ...]
     physswarm panel PNG_OR_RUN_DIR [...] [--step N] [--cols C] [--label TEXT ...] [--title T]
                         [--out PNG]
@@ -247,7 +247,7 @@ def cmd_worlds(args) -> int:
 
 def _add_recording_options(p_run: argparse.ArgumentParser) -> None:
     from physswarm.recording import DEFAULT_EVERY, DEFAULT_FPS
-    from physswarm.render import DEFAULT_SIZE
+    from physswarm.render import DEFAULT_SIZE, FOLLOW, FOLLOW_MIN_PX_PER_DIAMETER
 
     p_run.add_argument("--video", nargs="?", const="", metavar="PATH",
                        help="write an MP4 video; a bare file name goes into videos/, a path with a "
@@ -262,9 +262,11 @@ def _add_recording_options(p_run: argparse.ArgumentParser) -> None:
     p_run.add_argument("--snapshots", metavar="S1,S2,...",
                        help="write PNG frames of these steps into the output folder")
     p_run.add_argument("--bonds", action="store_true", help="draw the bonds between modules")
-    p_run.add_argument("--view", metavar="X0,Y0,X1,Y1",
+    p_run.add_argument("--view", metavar=f"X0,Y0,X1,Y1|{FOLLOW}",
                        help="show only this part of the world, in module diameters from the "
-                            "centre of cell (1, 1), y up (default: all of it)")
+                            f"centre of cell (1, 1), y up, or '{FOLLOW}': a window that follows "
+                            "the group (and the light when both fit), at least "
+                            f"{FOLLOW_MIN_PX_PER_DIAMETER} pixels per module (default: all of it)")
 
 
 def _add_media_commands(sub) -> None:
@@ -316,13 +318,18 @@ def _option_png(path: Path, option: str) -> Path:
     return path
 
 
-def _option_view(text: str) -> tuple[float, float, float, float]:
+def _option_view(text: str) -> tuple[float, float, float, float] | str:
+    from physswarm.render import FOLLOW
+
+    if text == FOLLOW:
+        return FOLLOW
     try:
         view = tuple(float(v) for v in text.split(","))
     except ValueError:
         view = ()
     if len(view) != 4 or not (view[0] < view[2] and view[1] < view[3]):
-        raise UsageError(f"--view '{text}' is not X0,Y0,X1,Y1 with X0 < X1 and Y0 < Y1")
+        raise UsageError(f"--view '{text}' is not X0,Y0,X1,Y1 with X0 < X1 and Y0 < Y1, "
+                         f"nor '{FOLLOW}'")
     return view
 
 

@@ -255,6 +255,7 @@ def test_ctrl_c_in_a_frame_leaves_it_in_the_video_once(renderer, video, frames):
     (["--fps", "30"], "--fps"),
     (["--snapshots", "0", "--view", "1,2,0,5"], "1,2,0,5"),
     (["--snapshots", "0", "--view", "a,b,c,d"], "a,b,c,d"),
+    (["--snapshots", "0", "--view", "folow"], "folow"),
 ])
 def test_bad_video_options_are_one_line_and_write_nothing(tmp_path, monkeypatch, capsys, argv, bad):
     monkeypatch.chdir(tmp_path)
@@ -292,6 +293,20 @@ def test_run_with_video_and_snapshots(tmp_path, monkeypatch, capsys):
     for step in (0, 25):
         assert cv2.imread(str(snapshot_path(tmp_path / "run", step))).shape == (240, 320, 3)
     assert "wrote videos/v.mp4 (4 frames" in capsys.readouterr().out
+
+
+def test_run_with_the_follow_view_zooms_in_and_gives_the_same_snapshots_again(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    common = ["run", "aggregate", "--substrate", "lattice", "--steps", "30", "--size", "320x240",
+              "--snapshots", "0,30"]
+    for out, view in (("a", ["--view", "follow"]), ("b", ["--view", "follow"]), ("whole", [])):
+        assert cli.main([*common, *view, "--out", out, "--quiet"]) == 0
+    for step in (0, 30):
+        a, b, whole = (snapshot_path(tmp_path / out, step).read_bytes() for out in ("a", "b", "whole"))
+        assert a == b
+        drawn = [(cv2.imdecode(np.frombuffer(png, np.uint8), cv2.IMREAD_COLOR) < 250).any(axis=2).sum()
+                 for png in (a, whole)]
+        assert drawn[0] > 2 * drawn[1]  # the group drawn larger: more of the frame is not white
 
 
 def test_sigint_leaves_a_playable_video_and_the_outputs(tmp_path):
