@@ -18,10 +18,6 @@ from physswarm import validate
 from physswarm.run import write_atomic
 from physswarm.store import RunKey, Store, code_version
 
-#: Frame size, rate and stride of the report's videos.
-VIDEO_SIZE = (640, 480)
-VIDEO_FPS = 20.0
-VIDEO_EVERY = 10
 SUBSTRATE_COLOURS = {"lattice": "#1f77b4", "physics": "#ff7f0e"}
 VERDICT_CLASS = {"holds": "holds", "fails": "fails", "inconclusive": "inconclusive"}
 
@@ -34,14 +30,16 @@ class ReportMedia:
     snapshots: dict
 
     def observers(self, key: RunKey, folder: Path) -> list:
-        from physswarm.recording import Recording
-        from physswarm.render import Renderer
+        from physswarm.recording import DEFAULT_EVERY, DEFAULT_FPS, Recording
+        from physswarm.render import DEFAULT_SIZE, FOLLOW, Renderer
         from physswarm.video import VideoWriter, resolve_codec
 
         caption = f"{key.world} · {key.substrate} · seed {key.seed}"
-        video = VideoWriter(folder / "video.mp4", VIDEO_SIZE, VIDEO_FPS, resolve_codec("h264"))
-        return [Recording(Renderer(VIDEO_SIZE, caption=caption, view=None), video,
-                          VIDEO_EVERY, self.snapshots.get(key.digest, ()), folder)]
+        # the run's defaults: at 960 x 704 the follow view shows the light case's light from
+        # about step 150 (at 640 x 480 only late in the run)
+        video = VideoWriter(folder / "video.mp4", DEFAULT_SIZE, DEFAULT_FPS, resolve_codec("h264"))
+        return [Recording(Renderer(DEFAULT_SIZE, caption=caption, view=FOLLOW), video,
+                          DEFAULT_EVERY, self.snapshots.get(key.digest, ()), folder)]
 
 
 def media_for(battery: validate.Battery):
