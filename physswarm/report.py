@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import html
 import shutil
+import textwrap
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -153,7 +154,7 @@ def _values_figure(r: dict, out: Path) -> dict:
                    label="paper")
     ax.set_xticks(range(len(labels)), labels, fontsize="small")
     ax.set_ylabel(", ".join(dict.fromkeys(r["metrics"])), fontsize="small")
-    ax.set_title(f"{r['source']}: {r['text']}", fontsize="small")
+    ax.set_title(textwrap.fill(f"{r['source']}: {r['text']}", 70), fontsize="small")
     ax.grid(True, axis="y", lw=0.4, alpha=0.5)
     ax.legend(fontsize="x-small", loc="best")
     return _save(fig, out, f"{r['id']}-values.png")
