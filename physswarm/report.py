@@ -17,7 +17,7 @@ import numpy as np
 import physswarm
 from physswarm import validate
 from physswarm.run import write_atomic
-from physswarm.store import RunKey, Store, code_version
+from physswarm.store import RunKey, Store
 
 SUBSTRATE_COLOURS = {"lattice": "#1f77b4", "physics": "#ff7f0e"}
 VERDICT_CLASS = {"holds": "holds", "fails": "fails", "inconclusive": "inconclusive"}
@@ -78,7 +78,9 @@ def build(results: list[dict], battery: validate.Battery, record: dict, store: S
     env.filters["num"] = _number
     page = env.get_template("report.html.j2").render(
         sections=sections, substrates=battery.substrates, record=record,
-        version=physswarm.__version__, code=code_version(), quick=battery.quick,
+        version=physswarm.__version__, quick=battery.quick,
+        code="; ".join(f"{s} {', '.join(sorted({k.code for k in battery.keys() if k.substrate == s}))}"
+                       for s in battery.substrates),
         totals=_totals(results, battery.substrates))
     write_atomic(out / "index.html", page)
     return out / "index.html"

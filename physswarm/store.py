@@ -28,10 +28,10 @@ from physswarm.world import World
 
 DEFAULT_STORE = Path("runs") / "store"
 #: The parts of physswarm whose source can change a run's result (not the CLI, drawing, the
-#: executor or the analyses): a change to any of them gives every run a new key.
+#: executor or the analyses): a change to one of them gives the runs it serves new keys.
 MODEL_SOURCES = ("world.py", "keys.py", "contract.py", "registry.py", "layout.py", "hexgrid.py",
-                 "light.py", "lattice.py", "metrics.py", "run.py", "snapshot.py", "view.py",
-                 "physics/*.py", "controllers/*.py")
+                 "light.py", "metrics.py", "run.py", "snapshot.py", "view.py", "controllers/*.py")
+SUBSTRATE_SOURCES = {"lattice": ("lattice.py",), "physics": ("physics/*.py",)}
 
 
 class StoreError(OSError):
@@ -39,10 +39,12 @@ class StoreError(OSError):
 
 
 @lru_cache(maxsize=None)
-def code_version(controller: str = registry.DEFAULT_CONTROLLER) -> str:
-    """Hash of the model's source, and of a plug-in controller's module when it is not bundled."""
+def code_version(controller: str = registry.DEFAULT_CONTROLLER, substrate: str = "physics") -> str:
+    """Hash of the source of the model on `substrate`, and of a plug-in controller's module
+    when it is not bundled."""
     root = Path(physswarm.__file__).parent
-    files = sorted({f for pattern in MODEL_SOURCES for f in root.glob(pattern)})
+    patterns = (*MODEL_SOURCES, *SUBSTRATE_SOURCES[substrate])
+    files = sorted({f for pattern in patterns for f in root.glob(pattern)})
     if controller not in registry.BUNDLED:
         files.append(Path(inspect.getsourcefile(registry.controller_class(controller))))
     digest = hashlib.sha256()
@@ -73,7 +75,8 @@ class RunKey:
         if stop_at_light is not None:
             params["stop_at_light"] = stop_at_light
         return cls(world=world.name, params_json=json.dumps(params, sort_keys=True),
-                   substrate=substrate, seed=seed, code=code_version(params["controller"]))
+                   substrate=substrate, seed=seed,
+                   code=code_version(params["controller"], substrate))
 
     @property
     def params(self) -> dict:

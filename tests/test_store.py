@@ -37,7 +37,7 @@ def test_a_key_names_everything_that_determines_the_result():
               RunKey.of(world, "lattice", 0, steps=25, stop_at_light=False),
               RunKey.of(worlds.load("light", [*SMALL, "p=7"]), "lattice", 0, steps=25)]
     assert len({base.digest, *(k.digest for k in others)}) == 6
-    assert base.params["steps"] == 25 and base.code == stores.code_version()
+    assert base.params["steps"] == 25 and base.code == stores.code_version("turing", "lattice")
 
 
 def test_the_code_version_follows_the_model_source(tmp_path, monkeypatch):
@@ -47,16 +47,23 @@ def test_the_code_version_follows_the_model_source(tmp_path, monkeypatch):
     (root / "physics").mkdir(parents=True)
     (root / "controllers").mkdir()
     (root / "lattice.py").write_text("A = 1\n")
+    (root / "physics" / "space.py").write_text("B = 1\n")
     monkeypatch.setattr(physswarm, "__file__", str(root / "__init__.py"))
-    stores.code_version.cache_clear()
+
+    def versions():
+        stores.code_version.cache_clear()
+        return stores.code_version("turing", "lattice"), stores.code_version("turing", "physics")
+
     try:
-        before = stores.code_version()
+        lattice, physics = versions()
         (root / "cli.py").write_text("drawing and commands do not change results\n")
-        stores.code_version.cache_clear()
-        assert stores.code_version() == before
+        assert versions() == (lattice, physics)
         (root / "lattice.py").write_text("A = 2\n")
-        stores.code_version.cache_clear()
-        assert stores.code_version() != before
+        assert versions()[0] != lattice and versions()[1] == physics
+        (root / "physics" / "space.py").write_text("B = 2\n")
+        assert versions()[1] != physics
+        (root / "controllers" / "turing.py").write_text("C = 1\n")
+        assert all(a != b for a, b in zip(versions(), (lattice, physics)))  # both substrates
     finally:
         stores.code_version.cache_clear()
 
