@@ -121,7 +121,9 @@ def _sweep(store: Path, out: Path, workers: int = 2, **kwargs):
     return subprocess.Popen(
         [sys.executable, "-m", "physswarm.cli", "sweep", *SWEEP, "--store", str(store),
          "--out", str(out), "--workers", str(workers)],
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, **kwargs)
+        # not the repository root: there `-m` would import the source tree, which lacks the
+        # installed physswarm.worlds
+        cwd=store.parent, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, **kwargs)
 
 
 def test_a_sweep_killed_with_sigkill_resumes_and_its_table_equals_an_uninterrupted_one(tmp_path):
