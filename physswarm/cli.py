@@ -2,6 +2,7 @@
 
     physswarm run WORLD [--substrate lattice|physics] [--controller NAME] [--seed N]
                         [--steps N] [--set KEY=VALUE ...] [--out DIR] [--no-stop-at-light]
+                        [--check]
                         [--video [PATH]] [--video-every K] [--fps F] [--size WxH]
                         [--codec auto|h264|mp4v] [--snapshots S1,S2,...] [--bonds]
                         [--view X0,Y0,X1,Y1|follow]
@@ -13,7 +14,8 @@
     physswarm worlds [--keys [--controller NAME]]
 
 Bad input exits with status 2 and one line naming the offending key or value, before anything
-is written.
+is written. A run stopped by a violated invariant (--check) exits with status 3 and writes
+what it did.
 """
 
 from __future__ import annotations
@@ -26,6 +28,8 @@ from physswarm import registry
 from physswarm import world as worlds
 from physswarm.run import DEFAULT_SUBSTRATE, SUBSTRATES, run
 
+#: Exit status of a run stopped by a violated invariant.
+VIOLATION_STATUS = 3
 CONTROLLER_HELP = (f"the module program: {', '.join(registry.BUNDLED)}, module:Class, or a name "
                    f"registered under the entry-point group '{registry.ENTRY_POINT_GROUP}' "
                    f"(world key 'controller', default {registry.DEFAULT_CONTROLLER})")
@@ -64,6 +68,8 @@ def build_parser() -> argparse.ArgumentParser:
     p_run.add_argument("--no-stop-at-light", action="store_true",
                        help="run on after the light is reached")
     p_run.add_argument("--quiet", action="store_true", help="no progress bar, no summary")
+    p_run.add_argument("--check", action="store_true",
+                       help="check the invariants after every control step; stop at a violation")
     _add_recording_options(p_run)
     _add_media_commands(sub)
 
@@ -122,12 +128,17 @@ def cmd_run(args) -> int:
     recording = _recording(args, world, out)
     result = run(world, substrate=args.substrate, seed=args.seed, steps=args.steps,
                  stop_at_light=stop, out=out, progress=None if not args.quiet else False,
-                 observers=[recording] if recording else [])
+                 observers=[recording] if recording else [], check=args.check)
+    summary = result.summary
     if not args.quiet:
-        print(format_summary(result.summary, result.wall_time, out))
+        print(format_summary(summary, result.wall_time, out))
         if recording:
             print(_recording_report(recording))
-    return 130 if result.summary["interrupted"] else 0
+    if summary["violation"]:
+        print(f"physswarm: error: {summary['violation']} (wrote {out}/summary.json and "
+              f"{out}/metrics.csv up to step {summary['steps_run']})", file=sys.stderr)
+        return VIOLATION_STATUS
+    return 130 if summary["interrupted"] else 0
 
 
 def format_summary(s: dict, wall_time: float, out: Path) -> str:

@@ -3,7 +3,8 @@
 `run` steps a substrate, records one metrics row per control step, hands every snapshot to the
 observers (video, snapshots), and writes ``summary.json`` and ``metrics.csv``. Outputs are
 written whole or not at all (temporary file, then rename); an interrupted run (Ctrl-C) still
-writes what it did, with ``"interrupted": true`` in the summary.
+writes what it did, with ``"interrupted": true`` in the summary, and so does a run stopped by
+a violated invariant (``--check``).
 """
 
 from __future__ import annotations
@@ -19,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from physswarm import metrics, registry
+from physswarm import invariants, metrics, registry
 from physswarm.contract import CheckedController, Observer, Substrate
 from physswarm.world import World
 
@@ -53,8 +54,14 @@ class RunResult:
 
 def run(world: World, substrate: str = DEFAULT_SUBSTRATE, seed: int = 0, steps: int | None = None,
         stop_at_light: bool | None = None, out: Path | None = None,
-        observers: list[Observer] = (), progress: bool | None = None) -> RunResult:
-    """Run `world` on `substrate` from `seed`; write outputs to `out` if given."""
+        observers: list[Observer] = (), progress: bool | None = None,
+        check: bool = False) -> RunResult:
+    """Run `world` on `substrate` from `seed`; write outputs to `out` if given.
+
+    With `check`, the invariants (`physswarm.invariants`) are checked after every control
+    step; a violation ends the run there, recorded in the summary's ``violation``, and what
+    was done is written.
+    """
     steps = world.steps if steps is None else steps
     stop_at_light = world.stop_at_light if stop_at_light is None else stop_at_light
     rng = np.random.default_rng(seed)
@@ -63,9 +70,13 @@ def run(world: World, substrate: str = DEFAULT_SUBSTRATE, seed: int = 0, steps: 
     started = time.perf_counter()
     rows: list[dict] = []
     interrupted = False
+    violation = None
     bar = None
     try:  # from here on, whatever happens, the observers are closed (videos finished)
         sub = make_substrate(substrate, world, rng)
+        checker = invariants.checker(sub) if check else None
+        if checker is not None:
+            checker.check(0)
         snap = sub.snapshot(0)
         rows.append(metrics.row(snap, sub.scene))
         for obs in observers:
@@ -73,6 +84,8 @@ def run(world: World, substrate: str = DEFAULT_SUBSTRATE, seed: int = 0, steps: 
         bar = _progress_bar(steps, world.name, substrate, progress)
         for step in range(1, steps + 1):
             sub.step(rng)
+            if checker is not None:
+                checker.check(step)
             snap = sub.snapshot(step)
             rows.append(metrics.row(snap, sub.scene))
             for obs in observers:
@@ -87,6 +100,10 @@ def run(world: World, substrate: str = DEFAULT_SUBSTRATE, seed: int = 0, steps: 
         if not rows:
             raise  # interrupted before the start was recorded: nothing to write
         interrupted = True
+    except invariants.Violation as exc:
+        if not rows:
+            raise  # the start itself breaks one: nothing to write
+        violation = str(exc)
     finally:
         if bar is not None:
             bar.close()
@@ -101,6 +118,7 @@ def run(world: World, substrate: str = DEFAULT_SUBSTRATE, seed: int = 0, steps: 
         **metrics.summary(rows),
         **metrics.final(snap),
         "interrupted": interrupted,
+        "violation": violation,
     }
     result = RunResult(summary, rows, time.perf_counter() - started)
     if out is not None:
