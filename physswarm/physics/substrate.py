@@ -165,8 +165,10 @@ class PhysicsSubstrate:
             for _ in range(per_round):
                 self._substep()
             # Every move ends with its round: a return still under way stops where it is, so
-            # a control step ends with no module driving into another.
+            # a control step ends with no module driving into another. The dormant walk ends
+            # with the first round.
             self._settle(np.flatnonzero(self.moves.moving), self.bodies.state()[0])
+            self._walkers = np.zeros(0, dtype=np.int64)
             fresh = False
             if round_ == 0 and dormant.size:
                 self._revive(dormant)  # senses afresh
@@ -205,8 +207,6 @@ class PhysicsSubstrate:
         revived = dormant[self.controller.revives(self.view(dormant))]
         if revived.size:
             self.active[revived] = True
-            self.walk_target[revived] = np.nan
-            self._walkers = np.flatnonzero(~np.isnan(self.walk_target[:, 0]))
             self._sense()
 
     def _start_moves(self, waiting: np.ndarray, noise: np.ndarray, rng: np.random.Generator
