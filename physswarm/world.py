@@ -18,7 +18,7 @@ from typing import Any, Callable, Collection
 
 import numpy as np
 
-from physswarm import registry
+from physswarm import registry, stability
 from physswarm.keys import Key, any_value
 
 SQRT3_2 = np.sqrt(3.0) / 2.0
@@ -62,13 +62,15 @@ SIMULATOR_KEYS: dict[str, Key] = {
     "wall_gap_centre": Key(int, 50, "row inside the lattice (1-based)", any_value,
                            "middle row of the opening"),
     # physics substrate (ignored by the lattice); lengths in module diameters, mass 1 per module
-    "module_radius": Key((int, float), 0.5, "0.3 <= value <= 0.5", lambda v: 0.3 <= v <= 0.5,
+    "module_radius": Key((int, float), 0.5, "0.3 <= value <= 0.5, >= 1 / (2 latch_distance)",
+                         lambda v: 0.3 <= v <= 0.5,
                          "radius of a disk module (0.5: neighbours touch at one cell's spacing)"),
-    "damping": Key((int, float), 4.0, "0 < value <= 50", lambda v: 0 < v <= 50,
+    "damping": Key((int, float), 4.0, "0.01 <= value <= 50, top speed x dt < module_radius",
+                   lambda v: 0.01 <= v <= 50,
                    "floor friction: linear velocity damping rate, per unit time"),
     "thrust": Key((int, float), 16.0, "0 < value <= 100", lambda v: 0 < v <= 100,
                   "largest thrust a module's motor exerts (module mass 1)"),
-    "dt": Key((int, float), 0.04, "0 < value <= 0.1", lambda v: 0 < v <= 0.1,
+    "dt": Key((int, float), 0.04, "0.001 <= value <= 0.1", lambda v: 0.001 <= v <= 0.1,
               "length of one Pymunk substep"),
     "substeps": Key(int, 60, "integer 1..2000, a multiple of move_rounds",
                     lambda v: 1 <= v <= 2000, "Pymunk substeps per control step"),
@@ -77,9 +79,14 @@ SIMULATOR_KEYS: dict[str, Key] = {
     "move_timeout": Key(int, 22, "integer 1..2000, below substeps / move_rounds",
                         lambda v: 1 <= v <= 2000,
                         "substeps a move may take to arrive; then it drives back until the round ends"),
-    "solver_iterations": Key(int, 20, "integer 1..200", lambda v: 1 <= v <= 200,
+    # with one solver pass a bonded pair in contact (two constraints on one line) was found
+    # overlapping beyond the invariants' 5% at the end of a step (2 of 12 seeds of a small
+    # cluster, none with 2 passes or more): found by tests/test_properties.py
+    "solver_iterations": Key(int, 20, "integer 2..200", lambda v: 2 <= v <= 200,
                              "Pymunk solver iterations per substep"),
-    "bond_stiffness": Key((int, float), 200.0, "0 < value <= 10000", lambda v: 0 < v <= 10000,
+    "bond_stiffness": Key((int, float), 200.0,
+                          "0 < value <= 10000, 6 value dt^2 < 2 (1 + exp(-damping dt))",
+                          lambda v: 0 < v <= 10000,
                           "spring constant of a magnetic bond (force per diameter of stretch)"),
     "bond_damping": Key((int, float), 10.0, "value >= 0", lambda v: v >= 0,
                         "damping of a magnetic bond"),
@@ -289,6 +296,8 @@ def validate(raw: dict, name: str = "world", overridden: Collection[str] = ()) -
         raise WorldError(f"world key 'break_force' = {params['break_force']} is out of range: "
                          f"must exceed the load of a bond latched at latch_distance "
                          f"(bond_stiffness x stretch = {fresh_load:g})")
+    if (unstable := stability.problem(params)) is not None:
+        raise WorldError(unstable)
     world = World(name, params)
     first, last = world.opening_rows
     if wall_keys and (first < 1 or last > h):

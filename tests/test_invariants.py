@@ -122,6 +122,14 @@ def test_lattice_invariants():
     assert caught(checker).invariant == "finite state"
 
 
+def test_bundled_worlds_hold_their_invariants_for_a_while():
+    for substrate in ("lattice", "physics"):
+        for name in ("light", "growth", "wall_gap3"):
+            result = run(worlds.load(name), substrate, seed=3, steps=30, progress=False,
+                         check=True)
+            assert result.summary["violation"] is None
+
+
 def test_a_violation_stops_the_run_writes_what_was_done_and_exits_3(tmp_path, monkeypatch,
                                                                     capsys):
     from physswarm.physics import PhysicsSubstrate

@@ -101,6 +101,11 @@ class Moves:
         self.moving[modules] = False
         self.returning[modules] = False
 
+    def count_cut_short(self, modules: np.ndarray) -> None:
+        """Count the moves of `modules` still on their way to the slot (not yet turned back)
+        as abandoned: their round ends before they arrive."""
+        self.abandoned += int(np.count_nonzero(self.moving[modules] & ~self.returning[modules]))
+
     def advance(self, positions: np.ndarray, velocities: np.ndarray
                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """One substep of the moves in progress: (arrived, movers, thrust (m, 2)).

@@ -18,6 +18,11 @@ import pymunk.batch as batch
 
 #: Collision categories: modules collide with everything, walls with modules.
 MODULE_TYPE, WALL_TYPE = 1, 2
+#: Fraction of an overlap between shapes that Pymunk leaves uncorrected after one unit of time
+#: (its own default, 10% corrected per 1/60): how fast contacts settle (`physswarm.stability`).
+COLLISION_BIAS = (1.0 - 0.1) ** 60
+#: Overlap Pymunk leaves alone, in module radii (its default, 0.1 units, is a fifth of a disk).
+COLLISION_SLOP = 0.005
 
 
 def arena_bounds(extent: tuple[float, float], radius: float) -> tuple[float, float, float, float]:
@@ -33,7 +38,8 @@ def build_space(positions: np.ndarray, radius: float, walls: np.ndarray,
     """A space holding one disk per row of `positions`, the wall rectangles and the arena."""
     space = pymunk.Space()
     space.iterations = iterations
-    space.collision_slop = 0.005 * radius  # Pymunk tolerates 0.1 units of overlap by default
+    space.collision_slop = COLLISION_SLOP * radius
+    space.collision_bias = COLLISION_BIAS
     space.damping = float(np.exp(-damping))  # fraction of velocity kept per unit time
     space.sleep_time_threshold = float("inf")  # no sleeping: native body order stays fixed
     bodies = []

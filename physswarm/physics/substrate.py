@@ -35,6 +35,7 @@ from physswarm.physics.neighbours import Grid, pairs_near
 from physswarm.physics.sensing import Geometry, Sensed, sense, sense_light, subview
 from physswarm.physics.space import Bodies, arena_bounds, build_space
 from physswarm.snapshot import Scene, Snapshot
+from physswarm.stability import settle_substeps
 from physswarm.view import FACES
 from physswarm.world import World
 
@@ -111,6 +112,7 @@ class PhysicsSubstrate:
         self._walkers = np.zeros(0, dtype=np.int64)  # modules with a walk goal
         self.moved = 0  # moves started this step
         self._completed_before = 0  # moves completed before this step
+        self.settle = settle_substeps(world.params)  # substeps without thrust ending a step
         self.measure_overlap = False  # set True to track the deepest overlap at any substep
         self.peak_overlap = 0.0
         self.source = world.cell_centre(*world.light_source) if world.light else None
@@ -162,13 +164,19 @@ class PhysicsSubstrate:
                 self._sense()
             self.bonds.add(self.sensed.latchable)
             self.moved += self._start_moves(waiting, noise, rng)
-            for _ in range(per_round):
+            settle = self.settle if round_ == prm.move_rounds - 1 else 0
+            for _ in range(per_round - settle):
                 self._substep()
-            # Every move ends with its round: a return still under way stops where it is, so
-            # a control step ends with no module driving into another. The dormant walk ends
-            # with the first round.
-            self._settle(np.flatnonzero(self.moves.moving), self.bodies.state()[0])
+            # Every move ends with its round: a return still under way stops where it is, in
+            # the last round `settle` substeps before its end, so that a control step ends
+            # with no module driving into another and the contacts of its last impacts
+            # settled. The dormant walk ends with the first round.
+            ending = np.flatnonzero(self.moves.moving)
+            self.moves.count_cut_short(ending)
+            self._settle(ending, self.bodies.state()[0])
             self._walkers = np.zeros(0, dtype=np.int64)
+            for _ in range(settle):
+                self._substep()
             fresh = False
             if round_ == 0 and dormant.size:
                 self._revive(dormant)  # senses afresh

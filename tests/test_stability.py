@@ -1,0 +1,98 @@
+"""The stability limits on the physics keys (`physswarm.stability`): combinations beyond them
+are refused in one line naming the keys, and each limit is where the physics starts to fail
+(measured here on small clusters, with the invariant checker; the limits are bypassed by
+building the `World` directly)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from physswarm import invariants, stability
+from physswarm import world as worlds
+from physswarm.controllers.turing import TuringController
+from physswarm.physics import PhysicsSubstrate
+from physswarm.run import run
+
+
+@pytest.mark.parametrize("sets, keys", [
+    (["bond_stiffness=10000", "break_force=3001"], ["'bond_stiffness'", "'dt'"]),
+    (["thrust=100", "damping=0.01", "start=[50,50]"], ["'thrust'", "'damping'", "'dt'"]),
+    (["module_radius=0.3"], ["'module_radius'", "'latch_distance'"]),
+    (["damping=2"], ["'substeps'", "'move_rounds'"]),
+    (["dt=0.1"], ["'bond_stiffness'", "'dt'"]),
+])
+def test_combinations_the_substrate_cannot_hold_are_refused_in_one_line(sets, keys):
+    with pytest.raises(worlds.WorldError) as info:
+        worlds.load("wall_gap3", sets)
+    message = str(info.value)
+    assert "\n" not in message and all(key in message for key in keys)
+
+
+def unchecked(name: str, sets=(), **params) -> worlds.World:
+    """A world with `params` set past validation (to run beyond the limits)."""
+    world = worlds.load(name, list(sets))
+    return worlds.World(world.name, {**world.params, **params})
+
+
+def violations(world: worlds.World, seeds, steps: int) -> int:
+    """How many of the runs from `seeds` stop at a violated invariant."""
+    count = 0
+    for seed in seeds:
+        try:
+            result = run(world, "physics", seed=seed, steps=steps, progress=False, check=True)
+        except MemoryError:  # positions blown up past what the neighbour grid can hold
+            count += 1
+            continue
+        count += result.summary["violation"] is not None
+    return count
+
+
+def test_the_bond_limit_is_where_undamped_bonds_blow_up():
+    """Without bond damping (the limit leaves it out) the limit is the measured edge: 10%
+    below it every run holds, 50% above it every run breaks its invariants."""
+    base = worlds.load("aggregate", ["R=3", "bond_damping=0"]).params
+    limit = stability.max_bond_stiffness(base)
+    below = unchecked("aggregate", ["R=3"], bond_damping=0.0, bond_stiffness=0.9 * limit,
+                      break_force=1e5)
+    above = unchecked("aggregate", ["R=3"], bond_damping=0.0, bond_stiffness=1.5 * limit,
+                      break_force=1e5)
+    assert violations(below, [1, 2, 3], 30) == 0
+    assert violations(above, [1, 2, 3], 30) == 3
+
+
+@pytest.mark.parametrize("sets", [[], ["damping=8"], ["damping=3", "substeps=100"]])
+def test_settling_makes_a_head_on_strike_at_the_end_of_a_step_shallow(sets):
+    """Two dormant modules walk head on into each other, the walk ending at every point of
+    their approach: with the settling substeps the deepest overlap is within the tolerance,
+    without them it is not."""
+    world = worlds.load("aggregate", sets)
+    settle = stability.settle_substeps(world.params)
+    deepest = {}
+    for substeps in (0, settle):
+        depths = []
+        for walking in range(4, 30):
+            sub = PhysicsSubstrate(world, TuringController(world.params),
+                                   np.random.default_rng(0),
+                                   layout=(np.array([[10.0, 10.0], [14.0, 10.0]]),
+                                           np.zeros(2, bool)))
+            sub.walk_target[:] = [[15.0, 10.0], [9.0, 10.0]]  # through each other
+            sub._walkers = np.array([0, 1])
+            sub.run_substeps(walking)
+            sub._walkers = np.zeros(0, dtype=np.int64)
+            sub.run_substeps(substeps)
+            depths.append(1 - np.linalg.norm(sub.positions[0] - sub.positions[1]))
+        deepest[substeps] = max(depths)
+    assert deepest[0] > invariants.TOLERANCE
+    assert deepest[settle] <= invariants.TOLERANCE
+
+
+def test_below_the_radius_limit_no_module_sees_a_neighbour():
+    world = worlds.load("aggregate", ["R=3"])
+    least = stability.min_radius(world.params)
+    for radius, sees in ((least, True), (0.95 * least, False)):
+        small = worlds.World(world.name, {**world.params, "module_radius": radius})
+        sub = PhysicsSubstrate(small, TuringController(small.params),
+                               np.random.default_rng(0))
+        assert sub.sensed.view.occupied.any() == sees
+    assert violations(unchecked("aggregate", ["R=3"], module_radius=0.4), [1], 20) == 0
