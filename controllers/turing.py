@@ -39,7 +39,8 @@ _number = (int, float)
 #: The controller's world keys, the same on every module.
 KEYS: dict[str, Key] = {
     "p": Key(_number, 8.0, "0 <= p <= 1000", lambda v: 0 <= v <= 1000, "potential attraction"),
-    "l": Key(_number, 10.0, "0 < l <= 1000", lambda v: 0 < v <= 1000, "light attraction"),
+    "l": Key(_number, 10.0, "0.001 <= l <= 1000", lambda v: 0.001 <= v <= 1000,
+             "light attraction"),  # the term is divided by l: 1e-310 overflowed
     "r": Key(_number, 1.0, "0 <= r <= 1000", lambda v: 0 <= v <= 1000, "random force"),
     "w": Key(_number, 0.2, "0 < w < 1", lambda v: 0 < v < 1, "weight of all tokens in P"),
     "X": Key(int, 20, "even integer 2..64", lambda v: 2 <= v <= 64 and v % 2 == 0,
@@ -56,9 +57,9 @@ KEYS: dict[str, Key] = {
                  "link-aware connectivity guard at every neighbour count, or only at 2-3 (program)"),
     "dormancy": Key(str, "fixed", "'fixed' or 'random'", one_of("fixed", "random"),
                     "dormant when P < 0 (fixed) or P < t, t uniform in dormancy_range (random)"),
-    "dormancy_range": Key(list, [-7, 1], "[lo, hi] integers, lo <= hi",
+    "dormancy_range": Key(list, [-7, 1], "[lo, hi] integers, -1000 <= lo <= hi <= 1000",
                           lambda v: len(v) == 2 and all(isinstance(a, int) for a in v)
-                          and v[0] <= v[1],
+                          and -1000 <= v[0] <= v[1] <= 1000,
                           "integer range of the random dormancy threshold"),
     "shadow_transmission": Key(_number, 1.0, "0 <= value <= 1", lambda v: 0 <= v <= 1,
                                "fraction of the light term felt in another module's shadow"),

@@ -88,9 +88,9 @@ SIMULATOR_KEYS: dict[str, Key] = {
                           "0 < value <= 10000, 6 value dt^2 < 2 (1 + exp(-damping dt))",
                           lambda v: 0 < v <= 10000,
                           "spring constant of a magnetic bond (force per diameter of stretch)"),
-    "bond_damping": Key((int, float), 10.0, "value >= 0", lambda v: v >= 0,
+    "bond_damping": Key((int, float), 10.0, "0 <= value <= 1000", lambda v: 0 <= v <= 1000,
                         "damping of a magnetic bond"),
-    "break_force": Key((int, float), 120.0, "value > 0", lambda v: v > 0,
+    "break_force": Key((int, float), 120.0, "0 < value <= 100000", lambda v: 0 < v <= 100000,
                        "a bond whose spring load exceeds this force breaks"),
     "latch_distance": Key((int, float), 1.3, "1 <= value <= 1.5", lambda v: 1 <= v <= 1.5,
                           "active modules this close (centre distance, diameters) latch together"),
@@ -98,7 +98,9 @@ SIMULATOR_KEYS: dict[str, Key] = {
                           lambda v: 1 <= v <= 1.5,
                           "centre distance within which a module is seen on a face"),
     # run
-    "steps": Key(int, 10000, "integer >= 1", lambda v: v >= 1, "control steps to run at most"),
+    # every step keeps its metrics row in memory (~1 KB): a million is a few hundred MB
+    "steps": Key(int, 10000, "integer 1..1000000", lambda v: 1 <= v <= 1_000_000,
+                 "control steps to run at most"),
     "stop_at_light": Key(bool, True, "true or false", any_value, "stop when the light is reached"),
 }
 
@@ -160,9 +162,10 @@ def bundled_worlds() -> dict[str, Path]:
 
 
 def describe(path: Path) -> str:
-    """The world's one-line description."""
+    """The first line of the world's description ("" if it has none)."""
     with open(path, "rb") as fh:
-        return str(tomllib.load(fh).get("description", "")).strip().splitlines()[0]
+        lines = str(tomllib.load(fh).get("description", "")).strip().splitlines()
+    return lines[0] if lines else ""
 
 
 def resolve_path(name_or_path: str) -> Path:
@@ -268,8 +271,9 @@ def validate(raw: dict, name: str = "world", overridden: Collection[str] = ()) -
             raise WorldError(f"world key '{key}' = {value!r} is out of range: must be {spec.allowed}")
         if key in keys:
             params[key] = float(value) if spec.kind == (int, float) else value
-    for key in ("start", "light_source"):
-        _check_cell(params, key)
+    _check_cell(params, "start")
+    if params["light"] or "light_source" in raw:  # its default, too, is for 100 x 100
+        _check_cell(params, "light_source")
     w, h = params["width"], params["height"]
     # the wall's defaults fit the paper's 100 x 100 lattice: checked on a smaller one only when
     # there is a wall, or when they were given
@@ -314,6 +318,8 @@ def load(name_or_path: str, overrides: list[str] | tuple = ()) -> World:
             raw = tomllib.load(fh)
     except tomllib.TOMLDecodeError as exc:
         raise WorldError(f"world file '{path}' is not valid TOML: {exc}") from None
+    except UnicodeDecodeError:
+        raise WorldError(f"world file '{path}' is not a TOML text file (not UTF-8)") from None
     overridden = []
     for text in overrides:
         key, value = parse_override(text)

@@ -80,3 +80,42 @@ def test_readme_documents_every_world_key():
     keys = {key for name in registry.BUNDLED for key in worlds.schema(name)}
     missing = [key for key in sorted(keys) if f"`{key}`" not in readme]
     assert not missing, f"README.md does not document world keys {missing}"
+
+
+def test_describe_a_world_without_a_description(tmp_path):
+    for text in ("R = 2\n", 'description = ""\nR = 2\n', 'description = "  \\n  "\n'):
+        path = tmp_path / "bare.toml"
+        path.write_text(text)
+        assert worlds.describe(path) == ""
+    path.write_text('description = "first line\\nsecond"\n')
+    assert worlds.describe(path) == "first line"
+
+
+def test_keys_of_a_feature_that_is_off_need_not_fit_a_small_lattice():
+    small = ["width=10", "height=10", "start=[5, 5]"]
+    world = worlds.load("aggregate", small)  # no light, no wall: their defaults do not fit
+    assert world.wall_x == [39, 43] and not world.wall
+    for given, names in (("wall_x=[39, 43]", "'wall_x'"), ("wall=true", "'wall_x'"),
+                         ("light=true", "'light_source'")):
+        with pytest.raises(worlds.WorldError, match=names):
+            worlds.load("aggregate", [*small, given])
+
+
+@pytest.mark.parametrize("override, names", [
+    ("p=1e308", "'p' = 1e+308 is out of range"), ("l=1e-310", "'l'"), ("r=2000", "'r'"),
+    ("bond_damping=1e9", "'bond_damping'"), ("break_force=1e300", "'break_force'"),
+    ("dormancy_range=[-9223372036854775807, 9223372036854775807]", "'dormancy_range'"),
+    ("steps=100000000", "'steps'"), ("dt=1e-300", "'dt'"), ("damping=1e-300", "'damping'"),
+    ("solver_iterations=1", "'solver_iterations'"),
+])
+def test_numbers_have_finite_bounds(override, names):
+    with pytest.raises(worlds.WorldError) as info:
+        worlds.load("light", [override])
+    assert names in str(info.value)
+
+
+def test_a_world_file_that_is_not_text(tmp_path):
+    path = tmp_path / "noise.toml"
+    path.write_bytes(bytes(range(256)) * 4)
+    with pytest.raises(worlds.WorldError, match="not a TOML text file"):
+        worlds.load(str(path))
