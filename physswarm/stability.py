@@ -18,13 +18,14 @@ once that move has made two disks overlap, and Pymunk then corrects a fraction
    into each other, past the point where the contact pushes them apart, not through.
 3. Settling. The moves of a step's last round end `settle_substeps` before it does, so that
    the step ends with its contacts settled. When the thrust stops, two modules may still
-   close on each other at twice the top speed, a bond may ring from a full thrust's pull (a
-   stretch of up to 2 thrust / bond_stiffness, swinging at sqrt(2 bond_stiffness) for a pair of unit masses), and a module that pushed a
-   neighbour has closed up to thrust * dt^2 on it. A coasting or ringing module can strike
-   in any substep after, as deep as its speed carries it in one substep. The coasting speed
-   decays by a per substep, the ringing by exp(-(2 bond_damping + damping) dt / 2) (none when
-   that rate reaches the swing's), and Pymunk corrects all of an overlap but its slop s, so
-   one of start depth d (a substep's travel at the speed the thrust left) is at most
+   close on each other at twice the top speed, a bond may ring (stretched by a full thrust's
+   pull, up to 2 thrust / bond_stiffness, or latched just then at latch_distance; swinging at
+   sqrt(2 bond_stiffness) for a pair of unit masses), and a module that pushed a neighbour
+   has closed up to thrust * dt^2 on it. A coasting or ringing module can strike in any
+   substep after, as deep as its speed carries it in one substep. The coasting speed decays
+   by a per substep, the ringing by exp(-(2 bond_damping + damping) dt / 2) (none when that
+   rate reaches the swing's), and Pymunk corrects all of an overlap but its slop s, so one of
+   start depth d (a substep's travel at the speed the thrust left) is at most
    s + (d - s) max(decay, COLLISION_BIAS^dt)^(k - 1) after k substeps: k must bring each
    within the tolerance of the invariants (`physswarm.invariants.TOLERANCE`), and a round
    must be longer than k.
@@ -78,7 +79,8 @@ def settle_substeps(params: dict) -> int:
     ring_rate = (2 * params["bond_damping"] + params["damping"]) / 2
     swing = math.sqrt(2 * stiffness)
     if ring_rate < swing:
-        ring = swing * (2 * thrust / stiffness) * dt / contact
+        stretch = max(2 * thrust / stiffness, (params["latch_distance"] - 1) * contact)
+        ring = swing * stretch * dt / contact
         settle = max(settle, _substeps_to_decay(ring, max(math.exp(-ring_rate * dt), corrected)))
     return settle
 

@@ -96,3 +96,25 @@ def test_below_the_radius_limit_no_module_sees_a_neighbour():
                                np.random.default_rng(0))
         assert sub.sensed.view.occupied.any() == sees
     assert violations(unchecked("aggregate", ["R=3"], module_radius=0.4), [1], 20) == 0
+
+
+def test_a_bond_latched_as_the_moves_end_is_counted_in_the_settling():
+    """Found by the property test: with undamped bonds, a mover stopped at the settling point
+    latches at latch_distance and its bond rings into a strike. Counting only a thrust's pull
+    (2 thrust / bond_stiffness of stretch) gave 6 settling substeps, and the step ended with
+    an overlap past the tolerance; counting the latch (0.3 diameters) gives 15, more than
+    this world's round."""
+    base = {"width": 20, "height": 20, "start": [10, 10], "light_source": [3, 3], "R": 1.0}
+    physics = {"move_rounds": 1, "substeps": 13, "move_timeout": 9,
+               "damping": 6.062866266041592, "thrust": 10.556063286183154, "bond_damping": 0.0}
+    with pytest.raises(worlds.WorldError, match="take 15 substeps to settle"):
+        worlds.validate({**base, **physics})
+    world = worlds.World("drawn", {**worlds.validate(base).params, **physics})
+    rng = np.random.default_rng(0)
+    sub = PhysicsSubstrate(world, TuringController(world.params), rng)
+    sub.settle = 6
+    checker = invariants.checker(sub)
+    with pytest.raises(invariants.Violation, match="'overlap'"):
+        for step in range(1, 7):
+            sub.step(rng)
+            checker.check(step)
