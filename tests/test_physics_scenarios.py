@@ -50,9 +50,11 @@ def _reached_by_main(snap, scene) -> bool:
 
 
 def _run(name, sets, seed, steps=None, stop=None):
+    """Run with the invariant checker on (about 1% of a step): none may fail."""
     watch = Watch()
     result = run(worlds.load(name, sets), "physics", seed=seed, steps=steps, stop_at_light=stop,
-                 observers=[watch], progress=False)
+                 observers=[watch], progress=False, check=True)
+    assert result.summary["violation"] is None, result.summary["violation"]
     return result, watch
 
 

@@ -15,8 +15,12 @@ SEEDS = range(5)
 
 
 def runs(name, *overrides, steps=None, seeds=SEEDS):
+    """The runs, with the invariant checker on: none may fail."""
     world = worlds.load(name, list(overrides))
-    return [run(world, substrate="lattice", seed=s, steps=steps, progress=False) for s in seeds]
+    results = [run(world, substrate="lattice", seed=s, steps=steps, progress=False, check=True)
+               for s in seeds]
+    assert not [r.summary["violation"] for r in results if r.summary["violation"]]
+    return results
 
 
 @pytest.fixture(scope="module")
