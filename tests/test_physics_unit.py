@@ -118,22 +118,27 @@ def test_no_move_into_an_occupied_or_walled_slot(seed):
     view = sub.view(np.arange(4))
     occupied_face = next(f for f in range(FACES) if view.neighbour[2, f] == 3)
     assert not sub.command_move(2, occupied_face)
-    # a wall where the slot would be: the face is blocked, the module stays
+    # a wall where the slot would be: the face is blocked, the module stays. The mover and its
+    # pivot stand one behind the other along the wall, so that of the two candidate faces
+    # beside the pivot one has its slot in the wall and the other in the open.
     world = worlds.load("aggregate", ["wall=true", "wall_x=[39, 43]"])
     x_wall = world.wall_rects()[0, 0]
-    pair = np.array([[x_wall - 1.5, 20.0], [x_wall - 1.5, 21.0]])
-    mover = pair[0] + _unit(np.radians(30 + 180 * rng.integers(2)))  # west or east of the pair
-    sub = _placed(np.vstack([pair, mover]), world=world)
-    view = sub.view(np.arange(3))
-    start = sub.positions[2].copy()
-    for face in range(FACES):
-        slot = sub.sensed.slots[2, face]
-        if view.occupied[2, face] or slot[0] + 0.5 * 0.9 < x_wall:
-            continue
-        assert view.blocked[2, face] and view.wall[2, face]
-        assert not sub.command_move(2, face)
+    mover = np.array([x_wall - 1.0, rng.uniform(10, 30)])
+    pivot = mover + _unit(np.radians(rng.choice([90, 270])))
+    sub = _placed(np.vstack([pivot, mover]), world=world)
+    view = sub.view(np.arange(2))
+    start = sub.positions[1].copy()
+    candidates = [f for f in range(FACES) if not view.occupied[1, f]
+                  and view.occupied[1, [(f - 1) % FACES, (f + 1) % FACES]].any()]
+    in_wall = {f: sub.sensed.slots[1, f, 0] + 0.5 * 0.9 > x_wall for f in candidates}
+    walled = [f for f in candidates if in_wall[f]]
+    free = [f for f in candidates if not in_wall[f]]
+    assert len(walled) == len(free) == 1
+    assert all(view.blocked[1, f] == view.wall[1, f] == in_wall[f] for f in candidates)
+    assert not sub.command_move(1, walled[0])
     sub.run_substeps(sub.params.move_timeout)
-    assert np.linalg.norm(sub.positions[2] - start) < 0.05
+    assert np.linalg.norm(sub.positions[1] - start) < 0.05
+    assert _placed(np.vstack([pivot, mover]), world=world).command_move(1, free[0])  # it could
 
 
 @pytest.mark.parametrize("seed", SEEDS)

@@ -148,7 +148,6 @@ def test_a_lattice_snapshot_is_drawn():
 
 
 def test_a_physics_snapshot_is_drawn():
-    pytest.importorskip("physswarm.physics.substrate", reason="physics substrate not built yet")
     module_pixels_are_drawn("physics", "light", 3)
 
 
