@@ -14,18 +14,20 @@
     physswarm worlds [--keys [--controller NAME]]
 
 Bad input exits with status 2 and one line naming the offending key or value, before anything
-is written. A run stopped by a violated invariant (--check) exits with status 3 and writes
-what it did.
+is written. A run stopped by a violated invariant (--check) exits with status 3, one stopped
+by SIGINT, SIGTERM or SIGHUP with 128 + the signal's number; both write what they did.
 """
 
 from __future__ import annotations
 
 import argparse
+import signal
 import sys
 from pathlib import Path
 
 from physswarm import registry
 from physswarm import world as worlds
+from physswarm.interrupt import exit_status, signal_number, signal_of, stop_on_signals
 from physswarm.run import DEFAULT_SUBSTRATE, SUBSTRATES, run
 
 #: Exit status of a run stopped by a violated invariant.
@@ -112,23 +114,33 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def _overrides(args) -> list[str]:
-    """--set overrides, with --controller as the world key it stands for."""
+def _overrides(args, with_steps: bool = False) -> list[str]:
+    """--set overrides, with --controller as the world key it stands for (and --steps, if
+    asked, so that it is checked and recorded like every key)."""
     chosen = [] if args.controller is None else [f"controller={worlds.toml_value(args.controller)}"]
-    return [*args.overrides, *chosen]
+    steps = [f"steps={args.steps}"] if with_steps and args.steps is not None else []
+    return [*args.overrides, *chosen, *steps]
 
 
 def cmd_run(args) -> int:
-    world = worlds.load(args.world, _overrides(args))
+    world = worlds.load(args.world, _overrides(args, with_steps=True))
     controller = "" if world.controller == registry.DEFAULT_CONTROLLER else f"{world.controller}-"
     out = args.out or Path("runs") / f"{world.name}-{controller}{args.substrate}-s{args.seed}"
     if out.exists() and not out.is_dir():
         raise UsageError(f"--out '{out}' exists and is not a folder")
     stop = False if args.no_stop_at_light else None
-    recording = _recording(args, world, out)
-    result = run(world, substrate=args.substrate, seed=args.seed, steps=args.steps,
-                 stop_at_light=stop, out=out, progress=None if not args.quiet else False,
-                 observers=[recording] if recording else [], check=args.check)
+    recording = None
+    try:
+        recording = _recording(args, world, out)
+        result = run(world, substrate=args.substrate, seed=args.seed, stop_at_light=stop,
+                     out=out, progress=None if not args.quiet else False,
+                     observers=[recording] if recording else [], check=args.check)
+    except KeyboardInterrupt as exc:  # the run stops itself once its start is recorded
+        if recording is not None:
+            recording.close()
+        print(f"physswarm: stopped by {signal.Signals(signal_of(exc)).name} before the run "
+              f"began", file=sys.stderr)
+        return exit_status(exc)
     summary = result.summary
     if not args.quiet:
         print(format_summary(summary, result.wall_time, out))
@@ -138,7 +150,7 @@ def cmd_run(args) -> int:
         print(f"physswarm: error: {summary['violation']} (wrote {out}/summary.json and "
               f"{out}/metrics.csv up to step {summary['steps_run']})", file=sys.stderr)
         return VIOLATION_STATUS
-    return 130 if summary["interrupted"] else 0
+    return 128 + signal_number(summary["signal"]) if summary["interrupted"] else 0
 
 
 def format_summary(s: dict, wall_time: float, out: Path) -> str:
@@ -457,17 +469,22 @@ def main(argv: list[str] | None = None) -> int:
     from physswarm.executor import BatchInterrupted
     from physswarm.store import StoreError
 
-    try:
-        args = build_parser().parse_args(argv)
-        return {"run": cmd_run, "sweep": cmd_sweep, "worlds": cmd_worlds, "plot": cmd_plot,
-                "panel": cmd_panel, "validate": cmd_validate,
-                "report": cmd_report}[args.command](args)
-    except (worlds.WorldError, UsageError, StoreError, ClaimError) as exc:
-        print(f"physswarm: error: {exc}", file=sys.stderr)
-        return 2
-    except BatchInterrupted as exc:
-        print(f"physswarm: {exc}; run the same command again to finish", file=sys.stderr)
-        return 130
+    with stop_on_signals():
+        try:
+            args = build_parser().parse_args(argv)
+            return {"run": cmd_run, "sweep": cmd_sweep, "worlds": cmd_worlds, "plot": cmd_plot,
+                    "panel": cmd_panel, "validate": cmd_validate,
+                    "report": cmd_report}[args.command](args)
+        except (worlds.WorldError, UsageError, StoreError, ClaimError) as exc:
+            print(f"physswarm: error: {exc}", file=sys.stderr)
+            return 2
+        except BatchInterrupted as exc:
+            print(f"physswarm: {exc}; run the same command again to finish", file=sys.stderr)
+            return 128 + exc.signum
+        except KeyboardInterrupt as exc:
+            print(f"physswarm: stopped by {signal.Signals(signal_of(exc)).name}",
+                  file=sys.stderr)
+            return exit_status(exc)
 
 
 if __name__ == "__main__":

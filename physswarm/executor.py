@@ -10,6 +10,7 @@ finished so far, so starting it again runs only what is missing.
 
 from __future__ import annotations
 
+import json
 import multiprocessing
 import os
 import sys
@@ -21,6 +22,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable, Iterator
 
+from physswarm.interrupt import Interrupted, signal_number, signal_of
 from physswarm.run import metrics_csv, run, summary_json
 from physswarm.store import RunKey, Store
 
@@ -48,7 +50,11 @@ class Executor:
 
 
 class BatchInterrupted(Exception):
-    """The batch was stopped (Ctrl-C or a signal); finished runs are in the store."""
+    """The batch was stopped by the signal `signum`; finished runs are in the store."""
+
+    def __init__(self, message: str, signum: int):
+        super().__init__(message)
+        self.signum = signum
 
 
 def execute_key(key: RunKey, media: Media | None = None) -> tuple[str, str, bool, float, str | None]:
@@ -75,14 +81,15 @@ def execute(keys: list[RunKey], store: Store, executor: Executor = Executor(),
     try:
         with closing(_results(todo, executor, media)) as results:
             for key, (summary, rows_csv, interrupted, seconds, folder) in results:
-                if interrupted:  # a worker stopped by the same Ctrl-C: not a result
-                    raise KeyboardInterrupt
+                if interrupted:  # a run stopped by the same signal: not a result
+                    # (no signal named: a KeyboardInterrupt raised in code, Ctrl-C's)
+                    raise Interrupted(signal_number(json.loads(summary)["signal"] or "SIGINT"))
                 store.put(key, summary, rows_csv, seconds, None if folder is None else Path(folder))
                 done += 1
                 report.update(key)
-    except KeyboardInterrupt:
+    except KeyboardInterrupt as exc:
         raise BatchInterrupted(f"stopped after {done} of {len(todo)} runs; the finished ones "
-                               f"are in the store '{store.root}'") from None
+                               f"are in the store '{store.root}'", signal_of(exc)) from None
     finally:
         report.close()
     return done

@@ -2,9 +2,9 @@
 
 `run` steps a substrate, records one metrics row per control step, hands every snapshot to the
 observers (video, snapshots), and writes ``summary.json`` and ``metrics.csv``. Outputs are
-written whole or not at all (temporary file, then rename); an interrupted run (Ctrl-C) still
-writes what it did, with ``"interrupted": true`` in the summary, and so does a run stopped by
-a violated invariant (``--check``).
+written whole or not at all (temporary file, then rename); an interrupted run (SIGINT,
+SIGTERM, SIGHUP) still writes what it did, with ``"interrupted": true`` in the summary, and
+so does a run stopped by a violated invariant (``--check``).
 """
 
 from __future__ import annotations
@@ -13,6 +13,7 @@ import csv
 import io
 import json
 import os
+import signal
 import sys
 import time
 from dataclasses import dataclass, field
@@ -22,6 +23,7 @@ import numpy as np
 
 from physswarm import invariants, metrics, registry
 from physswarm.contract import CheckedController, Observer, Substrate
+from physswarm.interrupt import Interrupted, signal_of, stop_signals_noted
 from physswarm.world import World
 
 SUBSTRATES = ("lattice", "physics")
@@ -59,8 +61,10 @@ def run(world: World, substrate: str = DEFAULT_SUBSTRATE, seed: int = 0, steps: 
     """Run `world` on `substrate` from `seed`; write outputs to `out` if given.
 
     With `check`, the invariants (`physswarm.invariants`) are checked after every control
-    step; a violation ends the run there, recorded in the summary's ``violation``, and what
-    was done is written.
+    step; a violation ends the run there, recorded in the summary's ``violation``. A stop
+    signal (`physswarm.interrupt`) ends it after the step under way, with ``"interrupted":
+    true``. Either way what was done is written; only a stop before the start was recorded
+    propagates.
     """
     steps = world.steps if steps is None else steps
     stop_at_light = world.stop_at_light if stop_at_light is None else stop_at_light
@@ -69,60 +73,68 @@ def run(world: World, substrate: str = DEFAULT_SUBSTRATE, seed: int = 0, steps: 
         progress = sys.stderr.isatty()
     started = time.perf_counter()
     rows: list[dict] = []
-    interrupted = False
-    violation = None
+    ended = None  # what stopped the run early: a stop signal or an invariant violation
     bar = None
-    try:  # from here on, whatever happens, the observers are closed (videos finished)
-        sub = make_substrate(substrate, world, rng)
-        checker = invariants.checker(sub) if check else None
-        if checker is not None:
-            checker.check(0)
-        snap = sub.snapshot(0)
-        rows.append(metrics.row(snap, sub.scene))
-        for obs in observers:
-            obs.on_step(snap, sub.scene)
-        bar = _progress_bar(steps, world.name, substrate, progress)
-        for step in range(1, steps + 1):
-            sub.step(rng)
-            if checker is not None:
-                checker.check(step)
-            snap = sub.snapshot(step)
-            rows.append(metrics.row(snap, sub.scene))
-            for obs in observers:
-                obs.on_step(snap, sub.scene)
+    unfinished = True
+    # A stop signal is acted on between control steps: raised inside a step, from within
+    # numba's or Pymunk's compiled code, it would come out as a SystemError.
+    with stop_signals_noted() as stop:
+        try:  # from here on, whatever happens, the observers are closed (videos finished)
+            try:
+                sub = make_substrate(substrate, world, rng)
+                checker = invariants.checker(sub) if check else None
+                if checker is not None:
+                    checker.check(0)
+                snap = sub.snapshot(0)
+                rows.append(metrics.row(snap, sub.scene))
+                for obs in observers:
+                    obs.on_step(snap, sub.scene)
+                bar = _progress_bar(steps, world.name, substrate, progress)
+                for step in range(1, steps + 1):
+                    if stop.signum is not None:
+                        break
+                    sub.step(rng)
+                    if checker is not None:
+                        checker.check(step)
+                    snap = sub.snapshot(step)
+                    rows.append(metrics.row(snap, sub.scene))
+                    for obs in observers:
+                        obs.on_step(snap, sub.scene)
+                    if bar is not None:
+                        bar.update(1)
+                        if step % 50 == 0:
+                            bar.set_postfix(active=rows[-1]["active"], groups=rows[-1]["groups"])
+                    if stop_at_light and rows[-1]["light_reached"]:
+                        break
+            except (KeyboardInterrupt, invariants.Violation) as exc:
+                if not rows:
+                    raise  # stopped before the start was recorded: nothing to write
+                ended = exc
+            if ended is None and stop.signum is not None:
+                ended = Interrupted(stop.signum)
+            unfinished = False
+        finally:
             if bar is not None:
-                bar.update(1)
-                if step % 50 == 0:
-                    bar.set_postfix(active=rows[-1]["active"], groups=rows[-1]["groups"])
-            if stop_at_light and rows[-1]["light_reached"]:
-                break
-    except KeyboardInterrupt:
-        if not rows:
-            raise  # interrupted before the start was recorded: nothing to write
-        interrupted = True
-    except invariants.Violation as exc:
-        if not rows:
-            raise  # the start itself breaks one: nothing to write
-        violation = str(exc)
-    finally:
-        if bar is not None:
-            bar.close()
-        for obs in observers:
-            obs.close()
-    summary = {
-        "world": world.name,
-        "substrate": substrate,
-        "seed": seed,
-        "params": world.params,
-        "modules_initial": rows[0]["active"],
-        **metrics.summary(rows),
-        **metrics.final(snap),
-        "interrupted": interrupted,
-        "violation": violation,
-    }
-    result = RunResult(summary, rows, time.perf_counter() - started)
-    if out is not None:
-        write_outputs(Path(out), summary, rows)
+                bar.close()
+            for obs in observers:
+                obs.close()
+            if not unfinished:
+                interrupted = isinstance(ended, KeyboardInterrupt)
+                summary = {
+                    "world": world.name,
+                    "substrate": substrate,
+                    "seed": seed,
+                    "params": {**world.params, "steps": steps, "stop_at_light": stop_at_light},
+                    "modules_initial": rows[0]["active"],
+                    **metrics.summary(rows),
+                    **metrics.final(snap),
+                    "interrupted": interrupted,
+                    "signal": signal.Signals(signal_of(ended)).name if interrupted else None,
+                    "violation": str(ended) if isinstance(ended, invariants.Violation) else None,
+                }
+                result = RunResult(summary, rows, time.perf_counter() - started)
+                if out is not None:
+                    write_outputs(Path(out), summary, rows)
     return result
 
 

@@ -9,16 +9,15 @@ written so far.
 from __future__ import annotations
 
 import os
-import signal
 import subprocess
 import sys
 import tempfile
-import threading
-from contextlib import contextmanager
 from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
+
+from physswarm.interrupt import signals_deferred
 
 #: "auto" is H.264 when imageio-ffmpeg (with libx264) is installed, else mp4v.
 CODECS = ("auto", "h264", "mp4v")
@@ -79,29 +78,6 @@ def resolve_codec(name: str = "auto") -> str:
     return "mp4v"
 
 
-@contextmanager
-def _sigint_deferred():
-    """Hold Ctrl-C back until the block is done: a frame half-sent to ffmpeg would shift every
-    later byte, garbling the frame that `close()` still adds, and a frame sent but not counted
-    would be added twice. The Ctrl-C is only noted here and raised at the end. (A blocked signal
-    mask is not enough: a Ctrl-C that arrived just before it is already pending in Python, which
-    runs its handler inside the block.)"""
-    if threading.current_thread() is not threading.main_thread():
-        yield  # signal handlers can only be set from the main thread, which runs every run
-        return
-    caught = []
-    previous = signal.signal(signal.SIGINT, lambda signum, frame: caught.append(frame))
-    try:
-        yield
-    finally:
-        signal.signal(signal.SIGINT, previous)
-        if caught:
-            if callable(previous):
-                previous(signal.SIGINT, caught[0])  # Python's own handler: KeyboardInterrupt
-            elif previous == signal.SIG_DFL:
-                signal.raise_signal(signal.SIGINT)
-
-
 class VideoWriter:
     """Writes RGB frames of `size` (width, height) at `fps` to an MP4 file with `codec`."""
 
@@ -150,7 +126,7 @@ class VideoWriter:
         if frame.shape != (self.size[1], self.size[0], 3) or frame.dtype != np.uint8:
             raise ValueError(f"frame of shape {frame.shape} {frame.dtype}, expected "
                              f"({self.size[1]}, {self.size[0]}, 3) uint8")
-        with _sigint_deferred():
+        with signals_deferred():
             if self.codec == "h264":
                 try:
                     self._proc.stdin.write(np.ascontiguousarray(frame).data)

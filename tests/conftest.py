@@ -1,7 +1,10 @@
-"""Shared helpers: hand-built lattice views and a scripted random source."""
+"""Shared helpers: hand-built lattice views, a scripted random source, reading a video."""
 
 from __future__ import annotations
 
+from pathlib import Path
+
+import cv2
 import numpy as np
 import pytest
 
@@ -69,3 +72,21 @@ class ScriptedRng:
 @pytest.fixture
 def rng():
     return np.random.default_rng(12345)
+
+
+def read_video(path: Path) -> tuple[list[np.ndarray], dict]:
+    """All frames (RGB) and the properties OpenCV reports."""
+    cap = cv2.VideoCapture(str(path))
+    assert cap.isOpened(), f"{path} does not open"
+    fourcc = int(cap.get(cv2.CAP_PROP_FOURCC)).to_bytes(4, "little").decode(errors="replace")
+    props = dict(count=int(cap.get(cv2.CAP_PROP_FRAME_COUNT)), fourcc=fourcc,
+                 width=int(cap.get(cv2.CAP_PROP_FRAME_WIDTH)),
+                 height=int(cap.get(cv2.CAP_PROP_FRAME_HEIGHT)), fps=cap.get(cv2.CAP_PROP_FPS))
+    frames = []
+    while True:
+        ok, bgr = cap.read()
+        if not ok:
+            break
+        frames.append(bgr[..., ::-1])
+    cap.release()
+    return frames, props

@@ -12,6 +12,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 import pytest
+from conftest import read_video
 
 from physswarm import cli, video
 from physswarm import world as worlds
@@ -34,24 +35,6 @@ def two_colour_frame(i: int) -> np.ndarray:
     frame[:, SIZE[0] // 2 :] = BLUE
     frame[:8, 8 * i : 8 * i + 8] = 255
     return frame
-
-
-def read_video(path: Path) -> tuple[list[np.ndarray], dict]:
-    """All frames (RGB) and the properties OpenCV reports."""
-    cap = cv2.VideoCapture(str(path))
-    assert cap.isOpened(), f"{path} does not open"
-    fourcc = int(cap.get(cv2.CAP_PROP_FOURCC)).to_bytes(4, "little").decode(errors="replace")
-    props = dict(count=int(cap.get(cv2.CAP_PROP_FRAME_COUNT)), fourcc=fourcc,
-                 width=int(cap.get(cv2.CAP_PROP_FRAME_WIDTH)),
-                 height=int(cap.get(cv2.CAP_PROP_FRAME_HEIGHT)), fps=cap.get(cv2.CAP_PROP_FPS))
-    frames = []
-    while True:
-        ok, bgr = cap.read()
-        if not ok:
-            break
-        frames.append(bgr[..., ::-1])
-    cap.release()
-    return frames, props
 
 
 def top_level_boxes(path: Path) -> list[str]:
@@ -309,32 +292,35 @@ def test_run_with_the_follow_view_zooms_in_and_gives_the_same_snapshots_again(tm
         assert drawn[0] > 2 * drawn[1]  # the group drawn larger: more of the frame is not white
 
 
-def test_sigint_leaves_a_playable_video_and_the_outputs(tmp_path):
-    """A real Ctrl-C: SIGINT to a running `physswarm run` with a video."""
+@pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM, signal.SIGHUP])
+def test_a_stop_signal_leaves_a_playable_video_and_the_outputs(tmp_path, signum):
+    """A real Ctrl-C, `timeout` / `docker stop` or closed terminal: SIGINT, SIGTERM or SIGHUP
+    to a running `physswarm run` with a video, all handled alike."""
     part = tmp_path / "v" / "long.part.mp4"
+
+    def default_signals():  # a shell's background job ignores SIGINT, nohup SIGHUP
+        for each in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
+            signal.signal(each, signal.SIG_DFL)
+
     proc = subprocess.Popen(
         [sys.executable, "-m", "physswarm.cli", "run", "light", "--steps", "100000",
          "--no-stop-at-light", "--video", "v/long.mp4", "--out", "run", "--quiet"],
-        cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-        # a shell's background job ignores SIGINT, and the child would inherit that
-        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+        cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, preexec_fn=default_signals)
     deadline = time.monotonic() + 30
     while not (part.exists() and part.stat().st_size > 0) and time.monotonic() < deadline:
         time.sleep(0.1)  # ffmpeg has written frames: the run is well under way
     time.sleep(1.5)
-    proc.send_signal(signal.SIGINT)
+    proc.send_signal(signum)
     out, err = proc.communicate(timeout=60)
-    assert proc.returncode == 130, err
+    assert proc.returncode == 128 + signum, err
+    assert b"Traceback" not in err
     summary = json.loads((tmp_path / "run" / "summary.json").read_text())
     assert summary["interrupted"] is True and 0 < summary["steps_run"] < 100000
+    assert summary["signal"] == signal.Signals(signum).name
     rows = (tmp_path / "run" / "metrics.csv").read_text().splitlines()
     assert len(rows) == 1 + summary["steps_run"] + 1  # header, steps 0..steps_run
     frames, props = read_video(tmp_path / "v" / "long.mp4")
-    # A frame every DEFAULT_EVERY steps from 0, plus the last step's. The run records a step's
-    # metrics just before it shows the step to the video, so Ctrl-C may fall in between.
-    def expected(last):
-        return last // DEFAULT_EVERY + 1 + (last % DEFAULT_EVERY != 0)
-
+    # a frame every DEFAULT_EVERY steps from 0, plus the last step's
     done = summary["steps_run"]
-    assert len(frames) == props["count"] and len(frames) in (expected(done), expected(done - 1))
-    assert not part.exists()
+    assert len(frames) == props["count"] == done // DEFAULT_EVERY + 1 + (done % DEFAULT_EVERY != 0)
+    assert not part.exists() and not (tmp_path / "run" / ".lock").exists()
