@@ -21,7 +21,8 @@ import numpy as np
 
 from physswarm import world as worlds
 from physswarm.executor import Executor, execute
-from physswarm.run import SUBSTRATES, write_atomic
+from physswarm.files import write_atomic
+from physswarm.run import SUBSTRATES
 from physswarm.store import RunKey, Store
 
 #: Summary fields written for each run, after the grid keys and the seed.

@@ -14,24 +14,29 @@
     physswarm worlds [--keys [--controller NAME]]
 
 Bad input exits with status 2 and one line naming the offending key or value, before anything
-is written. A run stopped by a violated invariant (--check) exits with status 3, one stopped
-by SIGINT, SIGTERM or SIGHUP with 128 + the signal's number; both write what they did.
+is written; so does a file that cannot be read or written, naming its path. A run stopped by a
+violated invariant (--check) exits with status 3, one stopped by SIGINT, SIGTERM or SIGHUP
+with 128 + the signal's number; both write what they did.
 """
 
 from __future__ import annotations
 
 import argparse
+import errno
+import os
 import signal
 import sys
 from pathlib import Path
 
 from physswarm import registry
 from physswarm import world as worlds
-from physswarm.interrupt import exit_status, signal_number, signal_of, stop_on_signals
+from physswarm.interrupt import (exit_status, signal_number, signal_of, signals_deferred,
+                                 stop_on_signals)
 from physswarm.run import DEFAULT_SUBSTRATE, SUBSTRATES, run
 
 #: Exit status of a run stopped by a violated invariant.
 VIOLATION_STATUS = 3
+
 CONTROLLER_HELP = (f"the module program: {', '.join(registry.BUNDLED)}, module:Class, or a name "
                    f"registered under the entry-point group '{registry.ENTRY_POINT_GROUP}' "
                    f"(world key 'controller', default {registry.DEFAULT_CONTROLLER})")
@@ -123,34 +128,47 @@ def _overrides(args, with_steps: bool = False) -> list[str]:
 
 
 def cmd_run(args) -> int:
+    from physswarm.files import claimed_folder
+
     world = worlds.load(args.world, _overrides(args, with_steps=True))
     controller = "" if world.controller == registry.DEFAULT_CONTROLLER else f"{world.controller}-"
     out = args.out or Path("runs") / f"{world.name}-{controller}{args.substrate}-s{args.seed}"
     if out.exists() and not out.is_dir():
         raise UsageError(f"--out '{out}' exists and is not a folder")
     stop = False if args.no_stop_at_light else None
-    recording = None
+    open_recording = _recording(args, world, out)
     try:
-        recording = _recording(args, world, out)
-        result = run(world, substrate=args.substrate, seed=args.seed, stop_at_light=stop,
-                     out=out, progress=None if not args.quiet else False,
-                     observers=[recording] if recording else [], check=args.check)
+        with claimed_folder(out):  # a second run given this folder refuses here, at once
+            recording = None
+            try:
+                with signals_deferred():  # the video file is made and handed on as one step
+                    recording = open_recording() if open_recording else None
+                result = run(world, substrate=args.substrate, seed=args.seed,
+                             stop_at_light=stop, out=out,
+                             progress=None if not args.quiet else False,
+                             observers=[recording] if recording else [], check=args.check)
+            finally:
+                if recording is not None:
+                    recording.close()  # done by the run already, unless it never began
     except KeyboardInterrupt as exc:  # the run stops itself once its start is recorded
-        if recording is not None:
-            recording.close()
         print(f"physswarm: stopped by {signal.Signals(signal_of(exc)).name} before the run "
-              f"began", file=sys.stderr)
+              f"began; nothing written", file=sys.stderr)
         return exit_status(exc)
     summary = result.summary
     if not args.quiet:
         print(format_summary(summary, result.wall_time, out))
         if recording:
             print(_recording_report(recording))
+    failures = recording.errors if recording else []
+    for line in failures:
+        print(f"physswarm: error: {line}", file=sys.stderr)
     if summary["violation"]:
         print(f"physswarm: error: {summary['violation']} (wrote {out}/summary.json and "
               f"{out}/metrics.csv up to step {summary['steps_run']})", file=sys.stderr)
         return VIOLATION_STATUS
-    return 128 + signal_number(summary["signal"]) if summary["interrupted"] else 0
+    if summary["interrupted"]:
+        return 128 + signal_number(summary["signal"])
+    return 2 if failures else 0
 
 
 def format_summary(s: dict, wall_time: float, out: Path) -> str:
@@ -369,8 +387,8 @@ def _video_path(text: str, out: Path) -> Path:
 
 
 def _recording(args, world, out: Path):
-    """The Recording asked for by --video / --snapshots (None if neither); every option is
-    checked, and the codec found, before the video file is opened."""
+    """A function that opens the Recording asked for by --video / --snapshots (None if
+    neither); every option is checked, and the codec found, here, before anything is made."""
     from physswarm.recording import DEFAULT_EVERY, DEFAULT_FPS, Recording
     from physswarm.render import DEFAULT_SIZE, Renderer
     from physswarm.video import CodecError, VideoWriter, resolve_codec
@@ -399,29 +417,37 @@ def _recording(args, world, out: Path):
         if not 1 <= fps <= 240:
             raise UsageError(f"--fps '{args.fps}' must be 1..240")
     view = None if args.view is None else _option_view(args.view)
-    limit = args.steps or world.steps
+    limit = world.steps
     if any(s > limit for s in steps):
         raise UsageError(f"--snapshots step {max(steps)} is beyond the run's {limit} steps")
-    video = None
+    path = codec = None
     if args.video is not None:
         path = _video_path(args.video, out)
+        if path.is_dir():
+            raise UsageError(f"--video '{path}' is a folder")
         try:
             codec = resolve_codec(args.codec or "auto")
         except CodecError as exc:
             raise UsageError(f"--codec '{args.codec or 'auto'}': {exc}") from None
-        try:
-            video = VideoWriter(path, size, fps, codec)
-        except OSError as exc:
-            raise UsageError(f"--video '{path}': {exc}") from None
     overrides = f" ({', '.join(args.overrides)})" if args.overrides else ""
     caption = f"{world.name}{overrides} · {args.substrate} · seed {args.seed}"
-    return Recording(Renderer(size, bonds=args.bonds, caption=caption, view=view), video, every,
-                     steps, out)
+
+    def open_recording():
+        video = None
+        if path is not None:
+            try:
+                video = VideoWriter(path, size, fps, codec)
+            except OSError as exc:
+                raise UsageError(f"--video '{path}': {os_error_text(exc)}") from None
+        return Recording(Renderer(size, bonds=args.bonds, caption=caption, view=view), video,
+                         every, steps, out)
+
+    return open_recording
 
 
 def _recording_report(recording) -> str:
     lines = []
-    if recording.video is not None:
+    if recording.video is not None and recording.video.written:
         v = recording.video
         lines.append(f"  wrote {v.path} ({v.frames} frames, {v.codec}, {v.fps:g} fps)")
     if recording.written:
@@ -464,6 +490,16 @@ def cmd_panel(args) -> int:
     return 0
 
 
+def os_error_text(exc: OSError) -> str:
+    """An OSError in one line, naming its path(s)."""
+    if exc.errno == errno.EPIPE and exc.filename is None:
+        return "standard output: the reader closed the pipe"
+    if exc.filename is None:
+        return str(exc)
+    paths = f"'{exc.filename}'" + (f" -> '{exc.filename2}'" if exc.filename2 else "")
+    return f"{paths}: {exc.strerror or exc}"
+
+
 def main(argv: list[str] | None = None) -> int:
     from physswarm.claims import ClaimError
     from physswarm.executor import BatchInterrupted
@@ -472,15 +508,22 @@ def main(argv: list[str] | None = None) -> int:
     with stop_on_signals():
         try:
             args = build_parser().parse_args(argv)
-            return {"run": cmd_run, "sweep": cmd_sweep, "worlds": cmd_worlds, "plot": cmd_plot,
-                    "panel": cmd_panel, "validate": cmd_validate,
-                    "report": cmd_report}[args.command](args)
+            status = {"run": cmd_run, "sweep": cmd_sweep, "worlds": cmd_worlds, "plot": cmd_plot,
+                      "panel": cmd_panel, "validate": cmd_validate,
+                      "report": cmd_report}[args.command](args)
+            sys.stdout.flush()  # here, not at exit, so that a closed pipe is reported
+            return status
         except (worlds.WorldError, UsageError, StoreError, ClaimError) as exc:
             print(f"physswarm: error: {exc}", file=sys.stderr)
             return 2
         except BatchInterrupted as exc:
             print(f"physswarm: {exc}; run the same command again to finish", file=sys.stderr)
             return 128 + exc.signum
+        except OSError as exc:
+            if exc.errno == errno.EPIPE:  # nothing more can go there, not even at exit
+                os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+            print(f"physswarm: error: {os_error_text(exc)}", file=sys.stderr)
+            return 2
         except KeyboardInterrupt as exc:
             print(f"physswarm: stopped by {signal.Signals(signal_of(exc)).name}",
                   file=sys.stderr)

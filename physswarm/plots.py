@@ -13,24 +13,47 @@ from pathlib import Path
 
 import numpy as np
 
+from physswarm.files import replacing
+
 #: Default plot size in pixels (drawn at 100 dpi).
 DEFAULT_PLOT_SIZE = (900, 900)
 DPI = 100
 
 
 def read_metrics(run_dir: Path) -> dict[str, np.ndarray]:
-    """The columns of RUN_DIR/metrics.csv as arrays."""
-    with open(Path(run_dir) / "metrics.csv", newline="") as fh:
-        rows = list(csv.DictReader(fh))
-    if not rows:
-        raise ValueError(f"'{Path(run_dir) / 'metrics.csv'}' has no rows")
-    return {key: np.array([float(r[key]) for r in rows]) for key in rows[0]}
+    """The columns of RUN_DIR/metrics.csv as arrays; ValueError naming the file and line
+    where it is not a table of numbers (a file cut short, say)."""
+    path = Path(run_dir) / "metrics.csv"
+    try:
+        with open(path, newline="") as fh:
+            reader = csv.reader(fh)
+            header = next(reader, None)
+            rows = [(reader.line_num, row) for row in reader]
+    except (UnicodeDecodeError, csv.Error) as exc:
+        raise ValueError(f"'{path}' is not a metrics table: {exc}") from None
+    if not header or not rows:
+        raise ValueError(f"'{path}' has no rows")
+    values = []
+    for line, row in rows:
+        try:
+            if len(row) != len(header):
+                raise ValueError
+            values.append([float(v) for v in row])
+        except ValueError:
+            raise ValueError(f"'{path}' line {line} is not a row of {len(header)} numbers "
+                             "(cut short?)") from None
+    return dict(zip(header, np.array(values).T))
 
 
 def read_summary(run_dir: Path) -> dict | None:
     """RUN_DIR/summary.json, or None when there is none."""
     path = Path(run_dir) / "summary.json"
-    return json.loads(path.read_text()) if path.is_file() else None
+    if not path.is_file():
+        return None
+    try:
+        return json.loads(path.read_text())
+    except ValueError as exc:  # also a file that is not UTF-8
+        raise ValueError(f"'{path}' is not a run summary: {exc}") from None
 
 
 def _value_text(value) -> str:
@@ -98,7 +121,6 @@ def plot_runs(run_dirs: list[Path], out: Path, size: tuple[int, int] = DEFAULT_P
         ax.legend(fontsize="small", loc="best")
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = out.with_name(out.stem + ".tmp.png")
-    fig.savefig(tmp, dpi=DPI, format="png")
-    tmp.replace(out)
+    with replacing(out, ".tmp.png") as tmp:
+        fig.savefig(tmp, dpi=DPI, format="png")
     return out

@@ -2,7 +2,9 @@
 
 The video gets a frame every `every` steps from step 0, and always the last step's frame, also
 when the run stops at the light or is interrupted. Snapshots are PNG frames of chosen steps,
-written as ``DIR/snapshot-000400.png``.
+written as ``DIR/snapshot-000400.png``. A video or snapshot that cannot be written (a full
+disk, a dead encoder) does not stop the run: the video is removed, and `errors` says what
+failed, one line each.
 """
 
 from __future__ import annotations
@@ -43,6 +45,8 @@ class Recording:
         self.pending = set(snapshot_steps)
         self.snapshot_dir = None if snapshot_dir is None else Path(snapshot_dir)
         self.written: list[Path] = []
+        self.errors: list[str] = []  # what could not be written, one line each
+        self._closed = False
         # The last snapshot, its scene, and how many frames the video had before it: the
         # writer's own count, because a Ctrl-C can land right after a write, before anything
         # here could take note of it. One assignment, so that Ctrl-C cannot split it.
@@ -56,22 +60,43 @@ class Recording:
             return
         frame = self.renderer.render(snapshot, scene)
         if to_png:
-            self.snapshot_dir.mkdir(parents=True, exist_ok=True)
             path = snapshot_path(self.snapshot_dir, snapshot.step)
-            save_png(path, frame)
             self.pending.discard(snapshot.step)
-            self.written.append(path)
+            try:
+                self.snapshot_dir.mkdir(parents=True, exist_ok=True)
+                save_png(path, frame)
+                self.written.append(path)
+            except OSError as exc:
+                self.errors.append(f"snapshot '{path}' not written: {exc}")
         if to_video:
-            self.video.write(frame)
+            try:
+                self.video.write(frame)
+            except OSError as exc:
+                self._drop_video(exc)
+
+    def _drop_video(self, exc: OSError) -> None:
+        self.errors.append(f"video '{self.video.path}' not written: {exc}")
+        self.video.abort()
+        self.video = None
 
     def close(self) -> None:
-        """Add the last step's frame if the stride skipped it, finish the video, report misses."""
+        """Add the last step's frame if the stride skipped it, finish the video, report misses
+        (idempotent)."""
+        if self._closed:
+            return
+        self._closed = True
         if self.video is not None:
             try:
                 if self._last is not None and self.video.frames == self._last[2]:
                     self.video.write(self.renderer.render(*self._last[:2]))
+            except OSError as exc:
+                self._drop_video(exc)
             finally:  # even if that frame fails (or a second Ctrl-C comes), finish the file
-                self.video.close()
+                if self.video is not None:
+                    try:
+                        self.video.close()
+                    except OSError as exc:
+                        self.errors.append(f"video '{self.video.path}' not written: {exc}")
         if self.pending:
             ended = "" if self._last is None else f": the run ended at step {self._last[0].step}"
             missing = ", ".join(map(str, sorted(self.pending)))

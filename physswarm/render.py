@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import os
 import sys
+from pathlib import Path
 
 # Never open a window or an audio device: frames are drawn into plain Surfaces.
 os.environ["SDL_VIDEODRIVER"] = "dummy"
@@ -27,6 +28,7 @@ import cv2  # noqa: E402
 import numpy as np  # noqa: E402
 import pygame  # noqa: E402
 
+from physswarm.files import replacing  # noqa: E402
 from physswarm.snapshot import Scene, Snapshot  # noqa: E402
 from physswarm.view import LIGHT_NONE, LIGHT_SHADOWED  # noqa: E402
 
@@ -479,8 +481,6 @@ class Renderer:
 
 def save_png(path, frame: np.ndarray) -> None:
     """Write an RGB (height, width, 3) uint8 image as PNG, whole or not at all."""
-    path = os.fspath(path)
-    tmp = path[:-4] + ".tmp.png" if path.lower().endswith(".png") else path + ".tmp.png"
-    if not cv2.imwrite(tmp, np.ascontiguousarray(frame[..., ::-1])):
-        raise OSError(f"could not write '{path}'")
-    os.replace(tmp, path)
+    with replacing(Path(path), ".tmp.png") as tmp:
+        if not cv2.imwrite(str(tmp), np.ascontiguousarray(frame[..., ::-1])):
+            raise OSError(f"could not write '{path}'")

@@ -16,7 +16,7 @@ import numpy as np
 
 import physswarm
 from physswarm import validate
-from physswarm.run import write_atomic
+from physswarm.files import write_atomic
 from physswarm.store import RunKey, Store
 
 SUBSTRATE_COLOURS = {"lattice": "#1f77b4", "physics": "#ff7f0e"}

@@ -12,7 +12,6 @@ from __future__ import annotations
 import csv
 import io
 import json
-import os
 import signal
 import sys
 import time
@@ -23,6 +22,7 @@ import numpy as np
 
 from physswarm import invariants, metrics, registry
 from physswarm.contract import CheckedController, Observer, Substrate
+from physswarm.files import write_atomic
 from physswarm.interrupt import Interrupted, signal_of, stop_signals_noted
 from physswarm.world import World
 
@@ -145,18 +145,6 @@ def _progress_bar(total: int, world: str, substrate: str, enabled: bool):
 
     return tqdm(total=total, desc=f"{world} ({substrate})", unit="step", file=sys.stderr,
                 dynamic_ncols=True)
-
-
-def write_atomic(path: Path, text: str) -> None:
-    """Write a file whole or not at all (a temporary file beside it, renamed)."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    try:
-        tmp.write_text(text)
-        os.replace(tmp, path)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
 
 
 def metrics_csv(rows: list[dict]) -> str:

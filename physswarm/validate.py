@@ -22,7 +22,7 @@ import numpy as np
 from physswarm import claims as claimlib
 from physswarm import verdicts
 from physswarm.executor import Executor, Media, execute
-from physswarm.run import write_atomic
+from physswarm.files import write_atomic
 from physswarm.store import RunKey, Store
 
 BATTERY_FILE = "battery.json"

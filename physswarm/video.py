@@ -3,7 +3,9 @@
 `resolve_codec` picks and checks the codec before a run starts, so an unavailable one is an
 error up front. Writers take RGB uint8 frames, write to ``NAME.part.mp4`` and rename it to the
 final path on `close()`; closing after Ctrl-C gives a complete, playable file of the frames
-written so far.
+written so far. The part file is claimed (`physswarm.files.Claim`) while it is written, so a
+second run given the same video refuses at once; a video that fails, or got no frame, is
+removed, never left as a file that cannot be opened.
 """
 
 from __future__ import annotations
@@ -17,6 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
+from physswarm.files import Claim, make_folders, remove_empty
 from physswarm.interrupt import signals_deferred
 
 #: "auto" is H.264 when imageio-ffmpeg (with libx264) is installed, else mp4v.
@@ -85,22 +88,38 @@ class VideoWriter:
         width, height = size
         if width % 2 or height % 2:
             raise ValueError(f"video size {width}x{height} must be even (yuv420p)")
-        self.path, self.size, self.fps, self.codec = Path(path), (width, height), fps, codec
-        self.frames = 0
-        self.path.parent.mkdir(parents=True, exist_ok=True)
-        self._part = self.path.with_name(self.path.stem + ".part.mp4")
-        if codec == "h264":
-            self._open_ffmpeg()
-        elif codec == "mp4v":
-            import cv2
-
-            self._cv = cv2.VideoWriter(str(self._part), cv2.VideoWriter_fourcc(*"mp4v"), float(fps),
-                                       (width, height))
-            if not self._cv.isOpened():
-                raise OSError(f"OpenCV could not open '{self._part}' for writing")
-        else:
+        if codec not in ("h264", "mp4v"):
             raise CodecError(f"unknown codec '{codec}': choose h264 or mp4v")
+        self.path, self.size, self.fps, self.codec = Path(path), (width, height), fps, codec
+        if self.path.is_dir():
+            raise IsADirectoryError(f"'{self.path}' is a folder")
+        self.frames = 0
+        self.written = False  # the file is complete at `path`
+        self._part = self.path.with_name(self.path.stem + ".part.mp4")
+        self._proc = self._cv = None
+        self._made = make_folders(self.path.parent)
+        try:
+            self._claim = Claim(self._part, f"video '{self.path}'", lock_file=False)
+        except BaseException:
+            remove_empty(self._made)
+            raise
+        try:
+            if codec == "h264":
+                self._open_ffmpeg()
+            else:
+                self._open_opencv()
+        except BaseException:
+            self._discard()
+            raise
         self._closed = False
+
+    def _open_opencv(self) -> None:
+        import cv2
+
+        self._cv = cv2.VideoWriter(str(self._part), cv2.VideoWriter_fourcc(*"mp4v"),
+                                   float(self.fps), self.size)
+        if not self._cv.isOpened():
+            raise OSError(f"OpenCV could not open '{self._part}' for writing")
 
     def _open_ffmpeg(self) -> None:
         exe = _ffmpeg_with_x264()
@@ -138,15 +157,41 @@ class VideoWriter:
             self.frames += 1
 
     def _ffmpeg_log(self) -> str:
+        """The first line ffmpeg wrote (the cause; what follows is its consequences)."""
         self._log.seek(0)
-        return self._log.read().decode(errors="replace").strip() or "no message"
+        lines = self._log.read().decode(errors="replace").strip().splitlines()
+        return lines[0] if lines else "no message"
 
     def close(self) -> None:
-        """Finish the file and move it to `path` (idempotent)."""
+        """Finish the file and move it to `path` (idempotent). A video with no frame, or one
+        the encoder failed on, is removed (the latter raising OSError)."""
         if self._closed:
             return
         self._closed = True
-        if self.codec == "h264":
+        try:
+            self._finish_encoder()
+            if self.frames:
+                os.replace(self._part, self.path)
+                self.written = True
+        finally:
+            self._discard()
+
+    def abort(self) -> None:
+        """Stop writing and remove what was written (idempotent)."""
+        if self._closed:
+            return
+        self._closed = True
+        if self._proc is not None:
+            self._proc.kill()
+        try:
+            self._finish_encoder()
+        except OSError:
+            pass  # a killed encoder fails: its file goes anyway
+        finally:
+            self._discard()
+
+    def _finish_encoder(self) -> None:
+        if self._proc is not None:
             try:
                 self._proc.stdin.close()
             except BrokenPipeError:
@@ -154,8 +199,17 @@ class VideoWriter:
             status = self._proc.wait()
             message = self._ffmpeg_log()
             self._log.close()
+            self._proc = None
             if status != 0:
                 raise OSError(f"ffmpeg failed writing '{self.path}' (status {status}): {message}")
-        else:
+        elif self._cv is not None:
             self._cv.release()
-        os.replace(self._part, self.path)
+            self._cv = None
+
+    def _discard(self) -> None:
+        """Remove the part file (and the folders made for it) unless it became the video;
+        release its claim."""
+        if not self.written:
+            self._part.unlink(missing_ok=True)
+            remove_empty(self._made)
+        self._claim.release()

@@ -1,10 +1,14 @@
-"""Nothing is lost and nothing is a traceback: stop signals at start-up and in a sweep, and
-what a summary records."""
+"""Nothing is lost and nothing is a traceback: stop signals, full and read-only disks, a video
+that fails, two runs on the same outputs, a sweep that is stopped, and every file-system error
+as one line naming its path, exit status 2."""
 
 from __future__ import annotations
 
 import csv
+import errno
 import json
+import os
+import pathlib
 import signal
 import subprocess
 import sys
@@ -12,8 +16,9 @@ import time
 from pathlib import Path
 
 import pytest
+from conftest import read_video
 
-from physswarm import cli
+from physswarm import cli, video
 
 
 def command(*args: str) -> list[str]:
@@ -29,6 +34,173 @@ def one_line(err: str, *names: str) -> None:
     lines = err.strip().splitlines()
     assert len(lines) == 1, err
     assert "Traceback" not in err and all(name in lines[0] for name in names), err
+
+
+@pytest.fixture
+def small_disk(tmp_path):
+    """mount(size=..., options=...) -> a folder on a small tmpfs of its own, or None where
+    mounting is not allowed (the tests then make the write fail by hand)."""
+    mounted = []
+
+    def mount(size: str, options: str = ""):
+        folder = tmp_path / f"disk{len(mounted)}"
+        folder.mkdir()
+        try:
+            done = subprocess.run(["mount", "-t", "tmpfs", "-o", f"size={size}{options}",
+                                   "tmpfs", str(folder)], capture_output=True)
+        except OSError:  # no mount command
+            return None
+        if done.returncode != 0:
+            return None
+        mounted.append(folder)
+        return folder
+
+    yield mount
+    for folder in mounted:
+        subprocess.run(["umount", str(folder)], check=True)
+
+
+def full_disk_writes(monkeypatch, suffix: str):
+    """Where no tmpfs can be mounted: writing a file whose name ends in `suffix` puts half
+    of it on disk, then fails as a full disk does."""
+    write_text = pathlib.Path.write_text
+
+    def half_then_full(self, text, *args, **kwargs):
+        if not self.name.endswith(suffix):
+            return write_text(self, text, *args, **kwargs)
+        write_text(self, text[: len(text) // 2])
+        raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC), str(self))
+
+    monkeypatch.setattr(pathlib.Path, "write_text", half_then_full)
+
+
+# --- a full disk, a read-only one, paths that are not what they should be ---------------------
+
+
+def test_a_full_disk_is_one_line_and_leaves_no_temporary_file(tmp_path, small_disk, monkeypatch,
+                                                              capsys):
+    disk = small_disk("48k")
+    if disk is None:
+        disk = tmp_path / "disk"
+        full_disk_writes(monkeypatch, ".tmp")
+    out = disk / "run"
+    # 1500 lattice steps: a metrics.csv of about 90 KB
+    code = cli.main(["run", "light", "--substrate", "lattice", "--steps", "1500",
+                     "--no-stop-at-light", "--quiet", "--out", str(out)])
+    assert code == 2
+    one_line(capsys.readouterr().err, str(out / "metrics.csv"), "No space left")
+    assert not out.exists()  # no metrics.csv.tmp, no lock: the folder made for the run goes
+
+
+def test_a_read_only_out_folder_is_one_line_before_the_run(tmp_path, small_disk, monkeypatch,
+                                                           capsys):
+    disk = small_disk("64k", ",ro")
+    if disk is None:
+        disk = tmp_path / "ro"
+        mkdir = pathlib.Path.mkdir
+
+        def read_only(self, *args, **kwargs):
+            if str(self).startswith(str(disk)):
+                raise OSError(errno.EROFS, os.strerror(errno.EROFS), str(self))
+            return mkdir(self, *args, **kwargs)
+
+        monkeypatch.setattr(pathlib.Path, "mkdir", read_only)
+    started = time.monotonic()
+    assert cli.main(["run", "light", "--out", str(disk / "x"), "--quiet"]) == 2
+    assert time.monotonic() - started < 10  # refused at once, not after a run of 10,000 steps
+    one_line(capsys.readouterr().err, str(disk / "x"), "Read-only")
+
+
+@pytest.mark.parametrize("argv, names", [
+    (["run", "aggregate", "--out", "a_file/sub"], ["'a_file/sub'", "Not a directory"]),
+    (["run", "aggregate", "--steps", "5", "--video", "a_folder/v.mp4"], ["a_folder/v.mp4", "folder"]),
+    (["sweep", "aggregate", "--grid", "p=1", "--out", "a_folder"], ["'a_folder'", "folder"]),
+    (["run", "noise.toml"], ["noise.toml", "not a TOML text file"]),
+    (["plot", "cut"], ["cut/metrics.csv", "line 4"]),
+])
+def test_paths_and_input_that_cannot_be_used_are_one_line_exit_2(tmp_path, monkeypatch, capsys,
+                                                                 argv, names):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "a_file").write_text("")
+    (tmp_path / "a_folder" / "v.mp4").mkdir(parents=True)
+    (tmp_path / "noise.toml").write_bytes(bytes(range(256)) * 8)
+    (tmp_path / "cut").mkdir()
+    (tmp_path / "cut" / "metrics.csv").write_text(
+        "step,active,dormant,groups,small_groups,potential_region,shape_index,shape_raw,"
+        "light_reached,moves\n0,89,0,1,0,89,1.0,3.3,0,0\n1,89,0,1,0,89,1.0,3.3,0,12\n2,89,0,1")
+    before = sorted(p.name for p in tmp_path.iterdir())
+    assert cli.main(argv) == 2
+    one_line(capsys.readouterr().err, *names)
+    assert sorted(p.name for p in tmp_path.iterdir()) == before  # nothing written
+
+
+def test_a_closed_pipe_on_standard_output_is_one_line():
+    read, write = os.pipe()
+    os.close(read)  # like `physswarm worlds --keys | head -1` once head has gone
+    proc = subprocess.run(command("worlds", "--keys"), stdout=write, stderr=subprocess.PIPE,
+                          text=True)
+    os.close(write)
+    assert proc.returncode == 2
+    one_line(proc.stderr, "standard output")
+
+
+# --- a video that cannot be written ---------------------------------------------------------
+
+
+def test_a_video_that_fails_keeps_the_metrics_and_summary(tmp_path, small_disk, monkeypatch,
+                                                          capsys):
+    disk = small_disk("64k")
+    if disk is None:
+        disk = tmp_path / "disk"
+        write = video.VideoWriter.write
+
+        def fills_up(self, frame):
+            if self.frames == 20:
+                raise OSError(f"ffmpeg stopped while writing '{self.path}': No space left")
+            write(self, frame)
+
+        monkeypatch.setattr(video.VideoWriter, "write", fills_up)
+    out = tmp_path / "run"
+    # 3000 lattice steps, 301 frames of 960 x 704: far more than 64 KB
+    code = cli.main(["run", "light", "--substrate", "lattice", "--steps", "3000",
+                     "--no-stop-at-light", "--quiet", "--out", str(out), "--video",
+                     str(disk / "v.mp4")])
+    assert code == 2
+    one_line(capsys.readouterr().err, f"video '{disk / 'v.mp4'}' not written")
+    assert json.loads((out / "summary.json").read_text())["steps_run"] == 3000
+    assert len((out / "metrics.csv").read_text().splitlines()) == 3002
+    # no part file, no video that cannot be opened (and no folder made for it)
+    assert not disk.exists() or list(disk.iterdir()) == []
+
+
+# --- two runs on the same outputs -----------------------------------------------------------
+
+
+def test_a_second_run_on_the_same_outputs_refuses_at_once(tmp_path):
+    first = subprocess.Popen(
+        command("run", "light", "--steps", "100000", "--no-stop-at-light", "--out", "run",
+                "--video", "v/a.mp4", "--quiet"),
+        cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, preexec_fn=default_signals)
+    part = tmp_path / "v" / "a.part.mp4"
+    deadline = time.monotonic() + 30
+    while not (part.exists() and part.stat().st_size > 0) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    try:
+        for args, names in ((["--out", "run", "--video", "v/b.mp4"], ["'run'", "in use"]),
+                            (["--out", "other", "--video", "v/a.mp4"], ["v/a.mp4", "in use"])):
+            second = subprocess.run(command("run", "light", "--steps", "5", *args), cwd=tmp_path,
+                                    capture_output=True, text=True, timeout=60)
+            assert second.returncode == 2
+            one_line(second.stderr, *names)
+        assert not (tmp_path / "other").exists() and not (tmp_path / "v" / "b.mp4").exists()
+    finally:
+        first.send_signal(signal.SIGTERM)
+        first.communicate(timeout=60)
+    assert first.returncode == 128 + signal.SIGTERM
+    summary = json.loads((tmp_path / "run" / "summary.json").read_text())
+    assert summary["interrupted"] and summary["steps_run"] > 0
+    frames, props = read_video(tmp_path / "v" / "a.mp4")
+    assert len(frames) == props["count"] > 0
 
 
 # --- stopping at start-up, and a sweep ------------------------------------------------------
@@ -108,3 +280,11 @@ def test_the_summary_records_the_run_length_and_stop_rule_used(tmp_path, capsys)
     assert params["steps"] == 7 and params["stop_at_light"] is False
 
 
+def test_sweep_rows_are_labelled_with_the_values_run(tmp_path, capsys):
+    out = tmp_path / "sweep.csv"
+    assert cli.main(["sweep", "aggregate", "--grid", "steps=2,3", "--grid", "R=2", "--seeds", "0",
+                     "--substrate", "lattice", "--out", str(out)]) == 0
+    with open(out) as fh:
+        rows = list(csv.DictReader(fh))
+    assert [(r["steps"], r["steps_run"], r["R"]) for r in rows] == [("2", "2", "2.0"),
+                                                                    ("3", "3", "2.0")]
