@@ -24,6 +24,7 @@ RELATIONS = {  # relation: (fewest samples, most samples)
 }
 #: Metrics computed from a run's summary, beside its fields and `column@step`.
 DERIVED = {
+    "reached_light": lambda s: s["steps_to_light"] is not None,
     "reached_as_one_group": lambda s: s["steps_to_light"] is not None and s["large_groups_final"] == 1,
     "splits": lambda s: s["large_groups_final"] >= 2,
 }
@@ -197,7 +198,7 @@ def _claim(entry: dict, defaults: dict, index: int) -> Claim:
         metric = sample.get("metric", entry.get("metric"))
         if not isinstance(metric, str):
             fail("metric", "missing (give it for the claim or for each sample)")
-        _check_metric(metric, fail)
+        check_metric(metric, fail)
         try:
             world = worlds.load(entry["world"],
                                 [f"{k}={worlds.toml_value(v)}" for k, v in keys.items()])
@@ -229,7 +230,8 @@ _SUMMARY_METRICS = {"steps_to_light", "steps_run", "shape_index_mean", "shape_ra
                     "potential_rho_final", "neighbours_final"}
 
 
-def _check_metric(metric: str, fail) -> None:
+def check_metric(metric: str, fail) -> None:
+    """Call `fail("metric", problem)` unless `metric` names a value `metric_value` reads."""
     if "@" in metric:
         column, _, at = metric.partition("@")
         if column not in COLUMNS or not (at == "end" or at.isdigit()):

@@ -82,11 +82,36 @@ def compare(a: np.ndarray, b: np.ndarray) -> tuple[str, float, float, float, flo
     return ("median difference", *_bootstrap(_medians_difference, [a, b]), 0.0)
 
 
+def mann_whitney_p(a: np.ndarray, b: np.ndarray) -> float:
+    """Two-sided Mann-Whitney p of two samples (1 where either is empty or all values tie)."""
+    if not (len(a) and len(b) and np.ptp(np.r_[a, b]) > 0):
+        return 1.0
+    return float(stats.mannwhitneyu(a, b, alternative="two-sided").pvalue)
+
+
+def rank_biserial(a: np.ndarray, b: np.ndarray) -> float:
+    """Effect size of a against b: P(a > b) - P(a < b) over all pairs, -1..1 (0: no shift)."""
+    if not (len(a) and len(b)):
+        return 0.0
+    diff = np.subtract.outer(np.asarray(a, float), np.asarray(b, float))
+    return float(((diff > 0).sum() - (diff < 0).sum()) / diff.size)
+
+
+def holm(p_values) -> np.ndarray:
+    """Holm's step-down adjusted p-values: rejecting where adjusted p < alpha keeps the chance
+    of any false rejection among all of them at most alpha."""
+    p = np.asarray(p_values, float)
+    order = np.argsort(p, kind="stable")
+    scaled = p[order] * (p.size - np.arange(p.size))
+    adjusted = np.empty_like(p)
+    adjusted[order] = np.minimum(np.maximum.accumulate(scaled), 1.0)
+    return adjusted
+
+
 def _ordered(claim, samples) -> Verdict:
     a, b = samples
     effect, estimate, low, high, neutral = compare(a, b)
-    p = float(stats.mannwhitneyu(a, b, alternative="two-sided").pvalue) \
-        if len(a) and len(b) and np.ptp(np.r_[a, b]) > 0 else 1.0
+    p = mann_whitney_p(a, b)
     side = (_side(low, high, holds_below=neutral) if claim.relation == "less"
             else _side(low, high, holds_above=neutral))
     return Verdict(side, effect, estimate, low, high, p_value=p)

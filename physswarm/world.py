@@ -310,8 +310,12 @@ def validate(raw: dict, name: str = "world", overridden: Collection[str] = ()) -
     return world
 
 
-def load(name_or_path: str, overrides: list[str] | tuple = ()) -> World:
-    """Load a world by bundled name or path, apply ``KEY=VALUE`` overrides, validate."""
+def load(name_or_path: str, overrides: list[str] | tuple = (), file_keys: dict | None = None
+         ) -> World:
+    """Load a world by bundled name or path, apply ``KEY=VALUE`` overrides, validate.
+
+    `file_keys` are taken as written in the world file (a key only another bundled controller
+    reads is left out), as a regression suite's scenarios set them for any controller."""
     path = resolve_path(name_or_path)
     try:
         with open(path, "rb") as fh:
@@ -320,6 +324,7 @@ def load(name_or_path: str, overrides: list[str] | tuple = ()) -> World:
         raise WorldError(f"world file '{path}' is not valid TOML: {exc}") from None
     except UnicodeDecodeError:
         raise WorldError(f"world file '{path}' is not a TOML text file (not UTF-8)") from None
+    raw.update(file_keys or {})
     overridden = []
     for text in overrides:
         key, value = parse_override(text)
