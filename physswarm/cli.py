@@ -11,11 +11,16 @@
                         [--out PNG]
     physswarm sweep WORLD --grid KEY=V1,V2,... [--seeds 0-4] [--substrate lattice,physics]
                         [--controller NAME] [--steps N] [--set KEY=VALUE ...] --out FILE.csv
+    physswarm regress record [--controller NAME] [--suite quick|full|FILE] [--seeds N]
+                        [--substrate lattice,physics] --out BASELINE.json
+    physswarm regress check --baseline BASELINE.json [--controller NAME] [--same-seeds]
+                        [--substrate lattice,physics]
     physswarm worlds [--keys [--controller NAME]]
 
 Bad input exits with status 2 and one line naming the offending key or value, before anything
 is written; so does a file that cannot be read or written, naming its path. A run stopped by a
-violated invariant (--check) exits with status 3, one stopped by SIGINT, SIGTERM or SIGHUP
+violated invariant (--check) exits with status 3, a regress check that finds a regression
+(or, with --same-seeds, a difference) with status 1, one stopped by SIGINT, SIGTERM or SIGHUP
 with 128 + the signal's number; both write what they did.
 """
 
@@ -111,6 +116,31 @@ def build_parser() -> argparse.ArgumentParser:
     p_report = sub.add_parser("report", help="rebuild the validation report from a store")
     p_report.add_argument("store", type=Path, metavar="STORE")
     p_report.add_argument("--out", type=Path, required=True, help="report folder")
+
+    p_regress = sub.add_parser("regress", help="record a controller's behaviour on a suite of "
+                                               "scenarios, or check it against a baseline")
+    actions = p_regress.add_subparsers(dest="action", required=True)
+    p_record = actions.add_parser("record", help="run the suite and write a baseline")
+    p_record.add_argument("--controller", metavar="NAME", default=registry.DEFAULT_CONTROLLER,
+                          help=CONTROLLER_HELP)
+    p_record.add_argument("--suite", default="quick", metavar="quick|full|FILE",
+                          help="a bundled suite (worlds/regress/*.toml) or a suite file "
+                               "(default quick)")
+    p_record.add_argument("--seeds", type=_whole("--seeds", 2),
+                          help="seeds per scenario and substrate (default: the suite's)")
+    p_record.add_argument("--substrate", metavar="NAME[,NAME]",
+                          help="substrate(s) to record (default: each scenario's)")
+    p_record.add_argument("--out", type=Path, required=True, help="baseline JSON file")
+    _add_executor_options(p_record)
+    p_check = actions.add_parser("check", help="run the baseline's suite again and compare")
+    p_check.add_argument("--baseline", type=Path, required=True, metavar="FILE")
+    p_check.add_argument("--controller", metavar="NAME",
+                         help="the controller to check (default: the baseline's)")
+    p_check.add_argument("--same-seeds", action="store_true",
+                         help="rerun the baseline's own seeds and demand identical runs")
+    p_check.add_argument("--substrate", metavar="NAME[,NAME]",
+                         help="substrate(s) to check (default: the baseline's)")
+    _add_executor_options(p_check)
 
     p_worlds = sub.add_parser("worlds", help="list the bundled worlds")
     p_worlds.add_argument("--keys", action="store_true", help="list every world key instead")
@@ -269,6 +299,31 @@ def cmd_sweep(args) -> int:
     print(batch.table(rows, list(grid)))
     print(f"wrote {args.out} (runs in the store '{args.store}')")
     return 0
+
+
+def cmd_regress(args) -> int:
+    from physswarm import batch, regress
+    from physswarm import suite as suites
+
+    substrates = None if args.substrate is None else batch.parse_substrates(args.substrate)
+    store, executor = _executor(args)
+    if args.action == "record":
+        if args.out.is_dir() or not args.out.parent.is_dir():
+            raise UsageError(f"--out '{args.out}' must be a file in an existing folder")
+        suite = suites.load(args.suite)  # a malformed suite fails before anything runs
+        baseline = regress.record(args.suite, args.out, controller=args.controller,
+                                  seeds=args.seeds, substrates=substrates, store=store,
+                                  executor=executor)
+        runs = sum(len(sc["runs"]) for sc in baseline["scenarios"]) * len(baseline["seeds"])
+        print(f"wrote {args.out}: suite '{suite.name}', controller '{args.controller}', "
+              f"{runs} runs (seeds {baseline['seeds'][0]}-{baseline['seeds'][-1]}; checks run "
+              f"{baseline['check_seeds'][0]}-{baseline['check_seeds'][-1]})")
+        return 0
+    result = regress.check(regress.read_baseline(args.baseline), controller=args.controller,
+                           same_seeds=args.same_seeds, substrates=substrates, store=store,
+                           executor=executor)
+    print(result.report())
+    return 0 if result.passed else 1
 
 
 def cmd_worlds(args) -> int:
@@ -502,18 +557,22 @@ def os_error_text(exc: OSError) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     from physswarm.claims import ClaimError
+    from physswarm.contract import ControllerError
     from physswarm.executor import BatchInterrupted
+    from physswarm.regress import BaselineError
     from physswarm.store import StoreError
+    from physswarm.suite import SuiteError
 
     with stop_on_signals():
         try:
             args = build_parser().parse_args(argv)
             status = {"run": cmd_run, "sweep": cmd_sweep, "worlds": cmd_worlds, "plot": cmd_plot,
                       "panel": cmd_panel, "validate": cmd_validate,
-                      "report": cmd_report}[args.command](args)
+                      "report": cmd_report, "regress": cmd_regress}[args.command](args)
             sys.stdout.flush()  # here, not at exit, so that a closed pipe is reported
             return status
-        except (worlds.WorldError, UsageError, StoreError, ClaimError) as exc:
+        except (worlds.WorldError, UsageError, StoreError, ClaimError, SuiteError,
+                BaselineError, ControllerError) as exc:
             print(f"physswarm: error: {exc}", file=sys.stderr)
             return 2
         except BatchInterrupted as exc:
