@@ -201,7 +201,7 @@ class Row:
 
     @property
     def change(self) -> float:
-        return change(self.metric, np.asarray(self.before), np.asarray(self.now))
+        return float(change(self.metric, np.asarray(self.before), np.asarray(self.now)))
 
     @property
     def effect(self) -> float:
@@ -209,34 +209,45 @@ class Row:
         return verdicts.rank_biserial(np.asarray(self.now), np.asarray(self.before))
 
 
-def change(metric: suites.Metric, before: np.ndarray, now: np.ndarray) -> float:
-    """The change the tolerance applies to: of the share, in points, for a yes/no metric; else
-    of the median, relative to the baseline's (the difference where that median is 0)."""
+def change(metric: suites.Metric, before: np.ndarray, now: np.ndarray) -> np.ndarray:
+    """The change the tolerance applies to (along the last axis): of the share, in points, for
+    a yes/no metric; else of the median, relative to the baseline's (the difference where that
+    median is 0)."""
     if metric.yes_no:
-        return float(np.mean(now) - np.mean(before))
-    base, current = float(np.median(before)), float(np.median(now))
-    return (current - base) / abs(base) if base != 0 else current - base
+        return np.mean(now, axis=-1) - np.mean(before, axis=-1)
+    base, current = np.median(before, axis=-1), np.median(now, axis=-1)
+    safe = np.where(base != 0, np.abs(base), 1.0)
+    return np.where(base != 0, (current - base) / safe, current - base)
+
+
+def judge(metrics: list[suites.Metric], before: list[np.ndarray], now: list[np.ndarray],
+          alpha: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(p, Holm-adjusted p, verdict) of each metric (the last axis of the results), from the
+    values of its runs (the last axis of `before[i]` and `now[i]`; leading axes are separate
+    checks). *regressed* where the adjusted p is below `alpha` and the change lies beyond the
+    metric's tolerance on its worse side; *changed* beyond it on the other side; else *ok*."""
+    p = np.stack([verdicts.mann_whitney_p(b, n) for b, n in zip(before, now)], axis=-1)
+    adjusted = verdicts.holm(p)
+    delta = np.stack([change(m, b, n) for m, b, n in zip(metrics, before, now)], axis=-1)
+    tolerance = np.array([m.tolerance for m in metrics])
+    higher_is_worse = np.array([m.worse == "higher" for m in metrics])
+    beyond = (adjusted < alpha) & (np.abs(delta) > tolerance)
+    worse = np.where(higher_is_worse, delta > 0, delta < 0)
+    return p, adjusted, np.where(beyond, np.where(worse, REGRESSED, CHANGED), OK)
 
 
 def compare(samples: list[tuple[str, str, suites.Metric, list, list]], alpha: float
             ) -> list[Row]:
-    """A verdict per (scenario, substrate, metric, baseline values, values now): *regressed*
-    when the Holm-adjusted Mann-Whitney p is below `alpha` and the change lies beyond the
-    metric's tolerance on its worse side; *changed* beyond it on the other side; else *ok*."""
-    arrays = [(np.asarray(before, float), np.asarray(now, float))
-              for _, _, _, before, now in samples]
-    p = [verdicts.mann_whitney_p(before, now) for before, now in arrays]
-    adjusted = verdicts.holm(p) if p else np.zeros(0)
-    rows = []
-    for (scenario, substrate, metric, before, now), (b, n), pv, adj in zip(
-            samples, arrays, p, adjusted):
-        delta = change(metric, b, n)
-        beyond = adj < alpha and abs(delta) > metric.tolerance
-        worse = delta > 0 if metric.worse == "higher" else delta < 0
-        verdict = (REGRESSED if worse else CHANGED) if beyond else OK
-        rows.append(Row(scenario, substrate, metric, tuple(before), tuple(now), pv, float(adj),
-                        verdict))
-    return rows
+    """A `Row` per (scenario, substrate, metric, baseline values, values now), all of them
+    one family for Holm (see `judge`)."""
+    if not samples:
+        return []
+    p, adjusted, verdict = judge([m for _, _, m, _, _ in samples],
+                                 [np.asarray(b, float) for *_, b, _ in samples],
+                                 [np.asarray(n, float) for *_, n in samples], alpha)
+    return [Row(scenario, substrate, metric, tuple(map(float, before)), tuple(map(float, now)),
+                float(p[i]), float(adjusted[i]), str(verdict[i]))
+            for i, (scenario, substrate, metric, before, now) in enumerate(samples)]
 
 
 @dataclass(frozen=True)
@@ -405,28 +416,27 @@ def _change(row: Row) -> str:
     return f"{delta * 100:+.1f}%"
 
 
-def resampled_false_alarms(groups: list[tuple[str, str, list[suites.Metric], dict]],
-                           alpha: float, splits: int = 2000, seed: int = 20261215
-                           ) -> tuple[float, float]:
-    """How often `compare` finds a regression between two halves of the same runs.
+def resampled_false_alarms(groups: list[tuple[list[suites.Metric], dict]], alpha: float,
+                           splits: int = 2000, seed: int = 20261215) -> tuple[float, float]:
+    """How often a check finds a regression between two halves of the same runs.
 
     `groups` holds, per scenario and substrate, its metrics and {metric: values of every run}
     (all runs of one controller and code, so every difference is chance). Each split deals
     each group's runs at random into a pseudo-baseline and a pseudo-check of equal size
-    (every metric of a run stays on its side). Returns (share of splits with a regressed row,
-    share with any adjusted p below alpha, whatever the direction and the tolerance)."""
+    (every metric of a run stays on its side), and judges them as one check. Returns (share
+    of splits with a regressed metric, share with any adjusted p below alpha, whatever the
+    direction and the tolerance)."""
     rng = np.random.default_rng(seed)
-    regressed = significant = 0
-    for _ in range(splits):
-        samples = []
-        for scenario, substrate, metrics, values in groups:
-            n = len(next(iter(values.values())))
-            order = rng.permutation(n)
-            half, other = order[: n // 2], order[n // 2: 2 * (n // 2)]
-            for m in metrics:
-                v = np.asarray(values[m.name], float)
-                samples.append((scenario, substrate, m, v[half], v[other]))
-        rows = compare(samples, alpha)
-        regressed += any(r.verdict == REGRESSED for r in rows)
-        significant += any(r.adjusted_p < alpha for r in rows)
-    return regressed / splits, significant / splits
+    metrics, before, now = [], [], []
+    for group_metrics, values in groups:
+        n = len(next(iter(values.values())))
+        order = rng.permuted(np.tile(np.arange(n), (splits, 1)), axis=1)
+        half, other = order[:, : n // 2], order[:, n // 2: 2 * (n // 2)]
+        for m in group_metrics:
+            v = np.asarray(values[m.name], float)
+            metrics.append(m)
+            before.append(v[half])
+            now.append(v[other])
+    _, adjusted, verdict = judge(metrics, before, now, alpha)
+    return (float((verdict == REGRESSED).any(axis=1).mean()),
+            float((adjusted < alpha).any(axis=1).mean()))

@@ -82,11 +82,13 @@ def compare(a: np.ndarray, b: np.ndarray) -> tuple[str, float, float, float, flo
     return ("median difference", *_bootstrap(_medians_difference, [a, b]), 0.0)
 
 
-def mann_whitney_p(a: np.ndarray, b: np.ndarray) -> float:
-    """Two-sided Mann-Whitney p of two samples (1 where either is empty or all values tie)."""
-    if not (len(a) and len(b) and np.ptp(np.r_[a, b]) > 0):
-        return 1.0
-    return float(stats.mannwhitneyu(a, b, alternative="two-sided").pvalue)
+def mann_whitney_p(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Two-sided Mann-Whitney p of two samples along the last axis (1 where either is empty or
+    every value ties); leading axes are independent pairs of samples (float for 1-d input)."""
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    if not (a.shape[-1] and b.shape[-1] and np.ptp(np.concatenate([a, b], axis=-1)) > 0):
+        return np.ones(a.shape[:-1])[()]
+    return stats.mannwhitneyu(a, b, alternative="two-sided", axis=-1).pvalue[()]
 
 
 def rank_biserial(a: np.ndarray, b: np.ndarray) -> float:
@@ -98,20 +100,22 @@ def rank_biserial(a: np.ndarray, b: np.ndarray) -> float:
 
 
 def holm(p_values) -> np.ndarray:
-    """Holm's step-down adjusted p-values: rejecting where adjusted p < alpha keeps the chance
-    of any false rejection among all of them at most alpha."""
+    """Holm's step-down adjusted p-values along the last axis: rejecting where adjusted p <
+    alpha keeps the chance of any false rejection among them at most alpha."""
     p = np.asarray(p_values, float)
-    order = np.argsort(p, kind="stable")
-    scaled = p[order] * (p.size - np.arange(p.size))
+    order = np.argsort(p, axis=-1, kind="stable")
+    m = p.shape[-1]
+    scaled = np.take_along_axis(p, order, axis=-1) * (m - np.arange(m))
     adjusted = np.empty_like(p)
-    adjusted[order] = np.minimum(np.maximum.accumulate(scaled), 1.0)
+    np.put_along_axis(adjusted, order, np.minimum(np.maximum.accumulate(scaled, axis=-1), 1.0),
+                      axis=-1)
     return adjusted
 
 
 def _ordered(claim, samples) -> Verdict:
     a, b = samples
     effect, estimate, low, high, neutral = compare(a, b)
-    p = mann_whitney_p(a, b)
+    p = float(mann_whitney_p(a, b))
     side = (_side(low, high, holds_below=neutral) if claim.relation == "less"
             else _side(low, high, holds_above=neutral))
     return Verdict(side, effect, estimate, low, high, p_value=p)
