@@ -14,6 +14,7 @@ import tomllib
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
+from typing import Callable, NoReturn
 
 from physswarm import world as worlds
 from physswarm.claims import DERIVED, check_metric
@@ -83,7 +84,7 @@ def read(name_or_path: str) -> tuple[str, str, str]:
         path = Path(str(resources.files("physswarm.worlds") / "regress" / f"{name_or_path}.toml"))
         shown = f"worlds/regress/{name_or_path}.toml"  # the same on every machine
     else:
-        path = shown = Path(name_or_path)
+        path, shown = Path(name_or_path), name_or_path
     try:
         return path.stem, str(shown), path.read_text()
     except (OSError, UnicodeDecodeError) as exc:
@@ -110,7 +111,7 @@ def loads(name: str, path: str, text: str) -> Suite:
         if key not in _DEFAULT_KEYS:
             raise SuiteError(f"suite file '{path}': unknown key '{key}' in [defaults]")
 
-    def fail_default(key: str, problem: str):
+    def fail_default(key: str, problem: str) -> NoReturn:
         raise SuiteError(f"suite file '{path}', [defaults] key '{key}': {problem}")
 
     seeds = _whole(defaults.get("seeds"), 2, lambda problem: fail_default("seeds", problem))
@@ -141,7 +142,7 @@ def _fraction(value, fail) -> float:
 def _scenario(entry, defaults: dict, index: int) -> Scenario:
     name = entry.get("id", f"#{index + 1}") if isinstance(entry, dict) else f"#{index + 1}"
 
-    def fail(key: str, problem: str):
+    def fail(key: str, problem: str) -> NoReturn:
         raise SuiteError(f"scenario '{name}', key '{key}': {problem}")
 
     for key in entry:
@@ -175,7 +176,7 @@ def _scenario(entry, defaults: dict, index: int) -> Scenario:
     return scenario
 
 
-def _metric(entry: dict, defaults: dict, fail) -> Metric:
+def _metric(entry: dict, defaults: dict, fail: Callable[[str, str], NoReturn]) -> Metric:
     for key in entry:
         if key not in _METRIC_KEYS:
             fail("metrics", f"unknown key '{key}' in a metric")
