@@ -113,7 +113,7 @@ def record(suite_name: str, out: Path, controller: str = DEFAULT_CONTROLLER,
         runs = {sub: recorded[scenario.id, sub] for sc, sub in plan if sc is scenario}
         if runs:
             scenarios.append({"id": scenario.id, "steps": scenario.steps,
-                              "params": scenario.world(controller).params, "runs": runs})
+                              "params": scenario.params(controller), "runs": runs})
     baseline = {
         "format": FORMAT, "controller": controller, "physswarm": physswarm.__version__,
         "recorded": time.strftime("%Y-%m-%d %H:%M:%S %Z"),
@@ -381,7 +381,7 @@ def _changed_params(baseline: dict, plan, controller: str) -> list[str]:
     notes = []
     recorded = {sc["id"]: sc["params"] for sc in baseline["scenarios"]}
     for scenario in {sc.id: sc for sc, _ in plan}.values():
-        before, now = recorded[scenario.id], scenario.world(controller).params
+        before, now = recorded[scenario.id], scenario.params(controller)
         changed = [f"{k} {before.get(k)!r} -> {now.get(k)!r}" for k in sorted({*before, *now})
                    if k != "controller" and before.get(k) != now.get(k)]
         if changed:

@@ -63,6 +63,10 @@ class Scenario:
         chosen = {} if controller is None else {"controller": controller}
         return worlds.load(self.world_name, file_keys={**self.set_keys, **chosen})
 
+    def params(self, controller: str | None = None) -> dict:
+        """The resolved world keys its runs use (with the scenario's steps)."""
+        return {**self.world(controller).params, "steps": self.steps}
+
     def keys(self, controller: str | None, substrate: str, seeds: list[int]) -> list[RunKey]:
         world = self.world(controller)
         return [RunKey.of(world, substrate, seed, steps=self.steps) for seed in seeds]

@@ -139,8 +139,18 @@ def test_the_committed_baseline_is_small_and_says_how_to_record_it_again():
     assert baseline["seeds"] == list(range(8)) and baseline["check_seeds"] == list(range(1000, 1008))
     for scenario in baseline["scenarios"]:
         assert scenario["params"]["controller"] == "turing"
+        assert scenario["params"]["steps"] == scenario["steps"]
         for run in scenario["runs"].values():
             assert len(run["code"]) == 16 and len(run["digests"]) == 8
+
+
+def test_the_bundled_suites_load_and_each_parameter_has_a_scenario():
+    quick, full = suites.load("quick"), suites.load("full")
+    assert (quick.seeds, full.seeds) == (8, 10)
+    assert {"light", "aggregate-p0", "growth"} <= {s.id for s in quick.scenarios}
+    p0 = next(s for s in quick.scenarios if s.id == "aggregate-p0").params()
+    assert (p0["p"], p0["r"], p0["light"], p0["steps"]) == (0.0, 1.0, False, 150)
+    assert next(s for s in full.scenarios if s.id == "replication").params()["w"] == 0.4
 
 
 def test_the_unchanged_controller_passes_on_the_check_seeds(unchanged_check):
@@ -202,6 +212,16 @@ def test_a_controller_that_breaks_the_protocol_is_a_one_line_error_naming_it(bro
     message = str(info.value)
     assert f"controller 'test_regress:{broken.__name__}'" in message and problem in message
     assert "\n" not in message
+
+
+def test_on_the_command_line_a_protocol_breaking_controller_is_one_line_and_exit_2(
+        store, capsys):
+    status = main(["regress", "check", "--baseline", str(BASELINE), "--controller",
+                   "test_regress:NotANumber", "--substrate", "lattice", "--workers", "1",
+                   "--store", str(store)])
+    err = capsys.readouterr().err
+    assert status == 2 and err.count("\n") == 1
+    assert "controller 'test_regress:NotANumber': potentials returned" in err
 
 
 # --- the statistics --------------------------------------------------------------------------
