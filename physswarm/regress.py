@@ -78,7 +78,7 @@ def _plan(suite: suites.Suite, substrates, scenarios=None):
 
 
 def _measure(plan, controller: str, seeds: list[int], store: Store, executor: Executor,
-             progress, label: str) -> dict:
+             progress, label: str, every: int = DIGEST_EVERY) -> dict:
     """Run the plan on `seeds`; {(scenario id, substrate): {"code", "values", "digests"}}."""
     keys = {(sc.id, sub): sc.keys(controller, sub, seeds) for sc, sub in plan}
     execute([k for ks in keys.values() for k in ks], store, executor, progress=progress,
@@ -89,7 +89,7 @@ def _measure(plan, controller: str, seeds: list[int], store: Store, executor: Ex
         measured[scenario.id, substrate] = {
             "code": keys[scenario.id, substrate][0].code,
             "values": {m.name: [metric_value(r, m.name) for r in runs] for m in scenario.metrics},
-            "digests": [run_digests(r.rows) for r in runs],
+            "digests": [run_digests(r.rows, every) for r in runs],
         }
     return measured
 
@@ -162,6 +162,10 @@ def _baseline_json(baseline: dict) -> str:
     return "\n".join(lines) + "\n"
 
 
+_BASELINE_KEYS = ("controller", "recorded", "record_command", "suite", "seeds", "check_seeds",
+                  "digest_every", "substrates", "scenarios")
+
+
 def read_baseline(path: Path | str) -> dict:
     path = Path(path)
     try:
@@ -174,6 +178,9 @@ def read_baseline(path: Path | str) -> dict:
     if not isinstance(baseline, dict) or baseline.get("format") != FORMAT:
         raise BaselineError(f"baseline '{path}' is not a physswarm regress baseline of format "
                             f"{FORMAT} (record one with 'physswarm regress record')")
+    missing = [key for key in _BASELINE_KEYS if key not in baseline]
+    if missing:
+        raise BaselineError(f"baseline '{path}' lacks the key '{missing[0]}'")
     baseline["path"] = str(path)
     return baseline
 
@@ -343,13 +350,15 @@ def check(baseline: dict, controller: str | None = None, same_seeds: bool = Fals
         raise BaselineError(f"baseline '{baseline.get('path', '')}' has no runs of the chosen "
                             f"scenarios on {', '.join(sorted(chosen))}")
     seeds = baseline["seeds"] if same_seeds else baseline["check_seeds"]
+    every = baseline["digest_every"]
     measured = _measure(plan, controller, seeds, store or Store(), executor, progress,
-                        "regress check")
+                        "regress check", every)
     notes = _changed_params(baseline, plan, controller)
     runs = len(plan) * len(seeds)
     if same_seeds:
         differences = [d for sc, sub in plan for d in
-                       _differences(sc, sub, seeds, recorded[sc.id, sub], measured[sc.id, sub])]
+                       _differences(sc, sub, seeds, recorded[sc.id, sub], measured[sc.id, sub],
+                                    every)]
         return Check(baseline, controller, seeds, True, [], differences, runs, notes)
     samples = [(sc.id, sub, m, recorded[sc.id, sub]["values"][m.name],
                 measured[sc.id, sub]["values"][m.name]) for sc, sub in plan for m in sc.metrics]
@@ -357,7 +366,8 @@ def check(baseline: dict, controller: str | None = None, same_seeds: bool = Fals
                  notes)
 
 
-def _differences(scenario, substrate, seeds, before: dict, now: dict) -> list[Difference]:
+def _differences(scenario, substrate, seeds, before: dict, now: dict, every: int
+                 ) -> list[Difference]:
     found = []
     for i, seed in enumerate(seeds):
         a, b = before["digests"][i], now["digests"][i]
@@ -371,7 +381,7 @@ def _differences(scenario, substrate, seeds, before: dict, now: dict) -> list[Di
             scenario.id, substrate, seed, metric,
             None if metric is None else before["values"][metric][i],
             None if metric is None else now["values"][metric][i],
-            None if block is None else block_steps(block)))
+            None if block is None else block_steps(block, every)))
     return found
 
 

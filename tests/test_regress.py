@@ -319,11 +319,13 @@ def test_the_exact_mode_names_the_first_run_metric_and_steps_of_one_changed_move
     (["check", "--baseline", "missing.json"], "baseline 'missing.json' cannot be read"),
     (["check", "--baseline", "bad.json"], "baseline 'bad.json' is not JSON"),
     (["check", "--baseline", "other.json"], "is not a physswarm regress baseline"),
+    (["check", "--baseline", "partial.json"], "baseline 'partial.json' lacks the key 'controller'"),
 ])
 def test_bad_input_is_one_line_and_exit_status_2(args, problem, tmp_path, monkeypatch, capsys):
     monkeypatch.chdir(tmp_path)
     (tmp_path / "bad.json").write_text("{")
     (tmp_path / "other.json").write_text('{"format": 99}')
+    (tmp_path / "partial.json").write_text('{"format": 1}')
     status = main(["regress", *args, "--store", "store"])
     err = capsys.readouterr().err
     assert status == 2 and err.count("\n") == 1 and problem in err, err
