@@ -386,14 +386,14 @@ def _differences(scenario, substrate, seeds, before: dict, now: dict, every: int
 
 
 def _changed_params(baseline: dict, plan, controller: str) -> list[str]:
-    """The world keys a scenario now resolves differently from the baseline (new defaults;
-    the controller itself is named in the report)."""
+    """The world keys a scenario now resolves differently from the baseline (new defaults);
+    the keys only one of two controllers reads, and the controller itself, are left out."""
     notes = []
     recorded = {sc["id"]: sc["params"] for sc in baseline["scenarios"]}
     for scenario in {sc.id: sc for sc, _ in plan}.values():
         before, now = recorded[scenario.id], scenario.params(controller)
-        changed = [f"{k} {before.get(k)!r} -> {now.get(k)!r}" for k in sorted({*before, *now})
-                   if k != "controller" and before.get(k) != now.get(k)]
+        changed = [f"{k} {before[k]!r} -> {now[k]!r}" for k in sorted(set(before) & set(now))
+                   if k != "controller" and before[k] != now[k]]
         if changed:
             notes.append(f"scenario '{scenario.id}' resolves world keys differently from the "
                          f"baseline: {', '.join(changed)}")

@@ -153,6 +153,17 @@ def test_the_bundled_suites_load_and_each_parameter_has_a_scenario():
     assert next(s for s in full.scenarios if s.id == "replication").params()["w"] == 0.4
 
 
+def test_a_check_notes_world_keys_that_now_resolve_differently_from_the_baseline():
+    baseline = regress.read_baseline(BASELINE)
+    plan = [(suites.load("quick").scenarios[0], "lattice")]
+    assert regress._changed_params(baseline, plan, "turing") == []
+    # another controller: only the keys that one of the two reads differ, and are left out
+    assert regress._changed_params(baseline, plan, "baseline") == []
+    baseline["scenarios"][0]["params"]["damping"] = 3.0  # as if a default had changed since
+    assert regress._changed_params(baseline, plan, "turing") == [
+        "scenario 'light' resolves world keys differently from the baseline: damping 3.0 -> 4.0"]
+
+
 def test_the_unchanged_controller_passes_on_the_check_seeds(unchanged_check):
     result = unchanged_check
     assert result.passed and result.seeds == list(range(1000, 1008))
