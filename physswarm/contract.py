@@ -13,13 +13,16 @@ differ only in how they carry out a phase, never in the order.
 
 from __future__ import annotations
 
-from typing import Protocol
+from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
 
 from physswarm.keys import Key
 from physswarm.snapshot import Scene, Snapshot
 from physswarm.view import FACES, FaceView
+
+if TYPE_CHECKING:
+    from physswarm.hardware import Hardware
 
 
 class MessageChannel(Protocol):
@@ -48,10 +51,15 @@ class PerfectChannel:
         return np.take_along_axis(view.neighbour, faces, axis=1)
 
     def read(self, view: FaceView, values: np.ndarray, fill=0) -> tuple[np.ndarray, np.ndarray]:
-        arrived = view.occupied
-        gathered = values[np.maximum(view.neighbour, 0)]
-        mask = arrived.reshape(arrived.shape + (1,) * (values.ndim - 1))
-        return np.where(mask, gathered, fill), arrived
+        return deliver(view, values, view.occupied, fill)
+
+
+def deliver(view: FaceView, values: np.ndarray, arrived: np.ndarray, fill=0
+            ) -> tuple[np.ndarray, np.ndarray]:
+    """`MessageChannel.read` for the messages that `arrived` ((n, 6), only on occupied faces)."""
+    gathered = values[np.maximum(view.neighbour, 0)]
+    mask = arrived.reshape(arrived.shape + (1,) * (values.ndim - 1))
+    return np.where(mask, gathered, fill), arrived
 
 
 class Controller(Protocol):
@@ -113,6 +121,7 @@ class Substrate(Protocol):
     name: str
     controller: Controller
     channel: MessageChannel
+    hardware: Hardware
     scene: Scene
     active: np.ndarray
     potential: np.ndarray
@@ -142,6 +151,11 @@ class Substrate(Protocol):
         """Phase 6, after `sleepers` were marked dormant: what else that changes (bonds)."""
         ...
 
+    def fail(self, modules: np.ndarray, release_bonds: bool) -> None:
+        """What else it changes that `modules` failed, after they were marked inactive:
+        their moves stop (and, if `release_bonds`, their bonds go)."""
+        ...
+
     def snapshot(self, step: int) -> Snapshot:
         """The state at the end of control step `step`, for metrics and drawing."""
         ...
@@ -158,17 +172,24 @@ class Observer(Protocol):
 def control_step(sub: Substrate, rng: np.random.Generator) -> None:
     """One control step, in the paper's order: 1 dormant walk, 2 light, 3 token exchange and
     potential, 4 revival, 5 moves, 6 dormancy. A module revived in this step took no part in
-    its exchange: its potential is 0, so it stays put until the next."""
-    ctl = sub.controller
-    dormant = np.flatnonzero(~sub.active)
+    its exchange: its potential is 0, so it stays put until the next.
+
+    Before it the hardware (`physswarm.hardware`) lets modules fail and picks those that skip
+    the step: a failed module is neither active nor dormant; a module that skips takes no
+    part in the exchange and keeps its potential (its decisions are dropped by the hardware)."""
+    ctl, hw = sub.controller, sub.hardware
+    hw.begin_step(sub)
+    dormant = np.flatnonzero(~sub.active & ~hw.failed)
     sub.walk_dormant(dormant, rng)
     sub.sense_light()
-    active = np.flatnonzero(sub.active)
-    sub.potential = ctl.potentials(sub.view(active), sub.channel, sub.n_modules, rng)
+    active = np.flatnonzero(sub.active & hw.awake)
+    sub.potential = np.where(hw.awake, ctl.potentials(sub.view(active), sub.channel,
+                                                      sub.n_modules, rng), sub.potential)
     noise = ctl.draw_move_noise(rng, sub.n_modules)
     sub.move(noise, dormant, rng)
     active = np.flatnonzero(sub.active)
     sleepers = active[ctl.goes_dormant(sub.potential[active], rng)]
+    sleepers = sleepers[hw.awake[sleepers]]
     sub.active[sleepers] = False
     sub.potential[sleepers] = 0.0
     sub.fall_dormant(sleepers)

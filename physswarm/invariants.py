@@ -10,7 +10,9 @@ What must hold at the end of every control step, on either substrate:
 - bond length: no bond is stretched past its break length (the length at which its spring
   load reaches ``break_force``);
 - counted once: every module is in exactly one state (active and still, active and moving,
-  dormant), and the swarm has as many modules (and bodies) as it started with.
+  dormant, failed), and the swarm has as many modules (and bodies) as it started with;
+- failed for good: a failed module never becomes active again (lattice: never leaves its
+  cell; disks: never thrusts, though others may push it).
 
 Disks are soft at contact (Pymunk resolves an overlap over a few substeps), so two disks may
 overlap by up to `TOLERANCE` of a diameter.
@@ -50,6 +52,7 @@ class _Checker:
     def __init__(self, substrate):
         self.sub = substrate
         self.n_modules = substrate.n_modules
+        self.failed_before = substrate.hardware.failed.copy()
 
     def _counted_once(self, step: int, sizes: dict[str, int], moving: np.ndarray | None) -> None:
         active = self.sub.active
@@ -59,6 +62,12 @@ class _Checker:
                                 f"{size} {what} for the {self.n_modules} modules of the start")
         if moving is not None and (bad := _first(moving & ~active)) is not None:
             raise Violation(step, bad, "counted once", "dormant and moving at once")
+        failed = self.sub.hardware.failed
+        if (bad := _first(failed & active)) is not None:
+            raise Violation(step, bad, "counted once", "failed and active at once")
+        if (bad := _first(self.failed_before & ~failed)) is not None:
+            raise Violation(step, bad, "failed for good", "a failed module works again")
+        self.failed_before = failed.copy()
 
     def _finite(self, step: int, arrays: dict[str, np.ndarray]) -> None:
         for what, values in arrays.items():
@@ -115,10 +124,18 @@ class PhysicsChecker(_Checker):
 class LatticeChecker(_Checker):
     """The invariants on the hex lattice (`physswarm.lattice.LatticeSubstrate`)."""
 
+    def __init__(self, substrate):
+        super().__init__(substrate)
+        self.cell_before = substrate.cell.copy()
+
     def check(self, step: int) -> None:
         """Raise `Violation` if an invariant fails after control step `step`."""
         sub = self.sub
         cell = sub.cell
+        if (bad := _first(self.failed_before & (cell != self.cell_before))) is not None:
+            raise Violation(step, bad, "failed for good",
+                            f"failed in cell {self.cell_before[bad]}, now in cell {cell[bad]}")
+        self.cell_before = cell.copy()
         self._counted_once(step, {"cells": len(cell), "states": len(sub.active)}, None)
         self._finite(step, {"potential": sub.potential})
         if (bad := _first((cell < 0) | (cell >= sub.grid.size))) is not None:

@@ -15,7 +15,7 @@ from typing import Callable
 import numba
 import numpy as np
 
-from physswarm import light
+from physswarm import hardware, light
 from physswarm.contract import MessageChannel, PerfectChannel, control_step
 from physswarm.hexgrid import HexGrid
 from physswarm.layout import start_cells
@@ -80,6 +80,7 @@ class LatticeSubstrate:
         self.scene = Scene(size=world.extent, walls=world.wall_rects(),
                            light=None if self.source is None else tuple(self.source),
                            reach_radius=REACH_RADIUS)
+        hardware.fit(self, world.params, rng)
 
     @property
     def n_modules(self) -> int:
@@ -145,6 +146,9 @@ class LatticeSubstrate:
     def fall_dormant(self, sleepers: np.ndarray) -> None:
         """Nothing holds a lattice module but its cell."""
 
+    def fail(self, modules: np.ndarray, release_bonds: bool) -> None:
+        """A failed module stays in its cell, an obstacle its neighbours see as blocked."""
+
     def _act_in_random_order(self, modules: np.ndarray, order: np.ndarray,
                              decide: Callable[[np.ndarray], np.ndarray]) -> int:
         """Let `modules` act one at a time, `modules[i]` at turn `order[i]`; returns how many moved.
@@ -185,4 +189,4 @@ class LatticeSubstrate:
                         angles=np.zeros(self.n_modules), active=self.active.copy(),
                         potential=self.potential.copy(), light=self.light_code.copy(),
                         contacts=self.contacts(), moves_started=self.moved,
-                        moves_completed=self.moved)
+                        moves_completed=self.moved, failed=self.hardware.failed.copy())

@@ -19,7 +19,7 @@ from physswarm.snapshot import Scene, Snapshot
 #: Groups of at most this many modules count as "small" (stray fragments).
 SMALL_GROUP = 3
 
-COLUMNS = ("step", "active", "dormant", "groups", "small_groups", "potential_region",
+COLUMNS = ("step", "active", "dormant", "failed", "groups", "small_groups", "potential_region",
            "shape_index", "shape_raw", "light_reached", "moves", "moves_started")
 
 
@@ -108,13 +108,14 @@ def final(snapshot: Snapshot) -> dict:
 
 def row(snapshot: Snapshot, scene: Scene) -> dict:
     """One metrics.csv row for a snapshot."""
-    active = snapshot.active
+    active, dead = snapshot.active, snapshot.failed_mask
     sizes = group_sizes(snapshot)
     index, raw = shape(snapshot.positions[active])
     return {
         "step": snapshot.step,
         "active": int(active.sum()),
-        "dormant": int((~active).sum()),
+        "dormant": int((~active & ~dead).sum()),
+        "failed": int(dead.sum()),
         "groups": int(sizes.size),
         "small_groups": int((sizes <= SMALL_GROUP).sum()),
         "potential_region": int((snapshot.potential[active] > 0).sum()),
@@ -135,6 +136,7 @@ def summary(rows: list[dict]) -> dict:
         "steps_run": last["step"],
         "active_final": last["active"],
         "dormant_final": last["dormant"],
+        "failed_final": last["failed"],
         "groups_final": last["groups"],
         "small_groups_final": last["small_groups"],
         "large_groups_final": last["groups"] - last["small_groups"],

@@ -101,6 +101,9 @@ def plot_runs(run_dirs: list[Path], out: Path, size: tuple[int, int] = DEFAULT_P
         if m["dormant"].any():
             count_ax.plot(m["step"], m["dormant"], color=colour, lw=1.2, ls="--",
                           label=f"{label}: dormant")
+        if m.get("failed", np.zeros(1)).any():  # metrics written before failures were counted
+            count_ax.plot(m["step"], m["failed"], color=colour, lw=1.2, ls=":",
+                          label=f"{label}: failed")
         group_ax.step(m["step"], m["groups"], color=colour, lw=1.2, where="post", label=label)
         reached = np.flatnonzero(m["light_reached"] > 0)
         if reached.size:  # where the light was first reached
@@ -109,7 +112,8 @@ def plot_runs(run_dirs: list[Path], out: Path, size: tuple[int, int] = DEFAULT_P
     shape_ax.set_ylabel("shape index")
     shape_ax.set_title("Shape index (1 = as compact as possible; cf. Fig. 7C)", fontsize="medium")
     count_ax.set_ylabel("modules")
-    count_ax.set_title("Active (solid) and dormant (dashed) modules", fontsize="medium")
+    count_ax.set_title("Active (solid), dormant (dashed) and failed (dotted) modules",
+                       fontsize="medium")
     group_ax.set_ylabel("groups")
     reached_any = any((m["light_reached"] > 0).any() for m in metrics)
     group_ax.set_title("Groups of connected active modules"

@@ -42,6 +42,8 @@ TEXT = (20, 20, 20)
 WALL = (72, 80, 92)
 DORMANT = (205, 205, 205)
 DORMANT_EDGE = (150, 150, 150)
+FAILED = (72, 52, 52)
+FAILED_EDGE = (25, 15, 15)
 LIGHT = (255, 185, 0)
 LIGHT_EDGE = (120, 80, 0)
 BOND = (40, 40, 40)
@@ -316,8 +318,10 @@ class Renderer:
             return
         self._sprite_radius = rpx
         colours = [(tuple(int(v) for v in c), _darker(c)) for c in self._levels]
-        sprites, self._sprite_centre = _disk_sprites(rpx, colours + [(DORMANT, DORMANT_EDGE)])
-        self._active_sprites, self._dormant_sprite = sprites[:-1], sprites[-1]
+        sprites, self._sprite_centre = _disk_sprites(
+            rpx, colours + [(DORMANT, DORMANT_EDGE), (FAILED, FAILED_EDGE)])
+        self._active_sprites, self._dormant_sprite, self._failed_sprite = (
+            sprites[:-2], sprites[-2], sprites[-1])
         marks = ((LIGHT_SHADOWED, MODULE_SHADOW_MARK), (LIGHT_NONE, WALL_SHADOW_MARK))
         dots = _disk_sprites(_mark_radius(rpx), [(colour, colour) for _, colour in marks])[0]
         self._marks = {code: dot for (code, _), dot in zip(marks, dots)}
@@ -360,7 +364,8 @@ class Renderer:
         r = min(scene.radius * scale, 0.4 * line)
         example = tuple(int(v) for v in self._levels[LEVELS * 3 // 4])
         active, centre = _disk_sprite(r, example, _darker(example))
-        swatches = [(active, "active"), (_disk_sprite(r, DORMANT, DORMANT_EDGE)[0], "dormant")]
+        swatches = [(active, "active"), (_disk_sprite(r, DORMANT, DORMANT_EDGE)[0], "dormant"),
+                    (_disk_sprite(r, FAILED, FAILED_EDGE)[0], "failed")]
         if scene.light is not None:
             marks = [(MODULE_SHADOW_MARK, "module shadow")]
             marks += [(WALL_SHADOW_MARK, "wall shadow")] if len(scene.walls) else []
@@ -415,12 +420,15 @@ class Renderer:
         level = np.zeros(len(active), dtype=int)
         if top > 0:
             level = np.clip((potential / top * (LEVELS - 1)).round().astype(int), 0, LEVELS - 1)
-        dormant_rows = np.flatnonzero(~active).tolist()
+        failed = snapshot.failed_mask
+        dormant_rows = np.flatnonzero(~active & ~failed).tolist()
+        failed_rows = np.flatnonzero(failed).tolist()
         active_rows = np.flatnonzero(active).tolist()
         sprites = self._active_sprites
         surf.set_clip(self._box)
         self._draw_walls(surf, scene)
         surf.fblits([(self._dormant_sprite, corner[i]) for i in dormant_rows]
+                    + [(self._failed_sprite, corner[i]) for i in failed_rows]
                     + [(sprites[lv], corner[i]) for i, lv in zip(active_rows, level[active].tolist())])
         if self.bonds and len(snapshot.contacts):
             self._draw_bonds(surf, scene, snapshot)

@@ -36,13 +36,15 @@ class Snapshot:
 
     positions: (M, 2) centres.
     angles:    (M,) body orientation in radians (0 on the lattice).
-    active:    (M,) True for active, False for dormant modules.
+    active:    (M,) True for active, False for dormant (and failed) modules.
     potential: (M,) potential of this step (0 for dormant and just-revived modules).
     light:     (M,) exposure code (physswarm.view.LIGHT_*) as last sensed.
     contacts:  (E, 2) pairs of active modules that are neighbours (lattice faces / physics bonds).
     moves_started:   moves begun during this step.
     moves_completed: moves that arrived during this step (on the lattice every move started
                      arrives; on disks a move can be abandoned and drive back).
+    failed:    (M,) True for failed modules (`physswarm.hardware`), which are not active and
+               not dormant either (None: none has).
     """
 
     step: int
@@ -54,4 +56,10 @@ class Snapshot:
     contacts: np.ndarray
     moves_started: int = 0
     moves_completed: int = 0
+    failed: np.ndarray | None = None
     extra: dict = field(default_factory=dict)
+
+    @property
+    def failed_mask(self) -> np.ndarray:
+        """(M,) True for the failed modules (all False when `failed` is None)."""
+        return np.zeros(len(self.active), bool) if self.failed is None else self.failed

@@ -29,8 +29,9 @@ from physswarm.world import World
 DEFAULT_STORE = Path("runs") / "store"
 #: The parts of physswarm whose source can change a run's result (not the CLI, drawing, the
 #: executor or the analyses): a change to one of them gives the runs it serves new keys.
-MODEL_SOURCES = ("world.py", "keys.py", "contract.py", "registry.py", "layout.py", "hexgrid.py",
-                 "light.py", "metrics.py", "run.py", "snapshot.py", "view.py", "controllers/*.py")
+MODEL_SOURCES = ("world.py", "keys.py", "contract.py", "hardware.py", "registry.py", "layout.py",
+                 "hexgrid.py", "light.py", "metrics.py", "run.py", "snapshot.py", "view.py",
+                 "controllers/*.py")
 SUBSTRATE_SOURCES = {"lattice": ("lattice.py",), "physics": ("physics/*.py",)}
 
 

@@ -18,7 +18,7 @@ from typing import Any, Callable, Collection
 
 import numpy as np
 
-from physswarm import registry, stability
+from physswarm import hardware, registry, stability
 from physswarm.keys import Key, any_value
 
 SQRT3_2 = np.sqrt(3.0) / 2.0
@@ -97,6 +97,8 @@ SIMULATOR_KEYS: dict[str, Key] = {
     "touch_distance": Key((int, float), 1.05, "1 <= value <= latch_distance",
                           lambda v: 1 <= v <= 1.5,
                           "centre distance within which a module is seen on a face"),
+    # imperfect hardware (defaults: perfect); see physswarm.hardware
+    **hardware.KEYS,
     # run
     # every step keeps its metrics row in memory (~1 KB): a million is a few hundred MB
     "steps": Key(int, 10000, "integer 1..1000000", lambda v: 1 <= v <= 1_000_000,

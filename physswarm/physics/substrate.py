@@ -26,6 +26,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from physswarm import hardware
 from physswarm.contract import MessageChannel, PerfectChannel, control_step
 from physswarm.layout import start_positions
 from physswarm.physics.contention import neighbour_lists, take_turns
@@ -122,6 +123,7 @@ class PhysicsSubstrate:
         self._sense()
         self.bonds.add(self.sensed.latchable)
         self._sense()
+        hardware.fit(self, world.params, rng)
 
     @property
     def n_modules(self) -> int:
@@ -186,6 +188,14 @@ class PhysicsSubstrate:
         """A module going dormant lets go of its bonds and stops its move."""
         self.bonds.release(sleepers)
         self.moves.stop(sleepers)
+        self._sense()
+
+    def fail(self, modules: np.ndarray, release_bonds: bool) -> None:
+        """A failed module stops its move and thrusts no more; it lets go of its bonds (an
+        inert obstacle) or keeps them (dead weight)."""
+        if release_bonds:
+            self.bonds.release(modules)
+        self.moves.stop(modules)
         self._sense()
 
     def walk_dormant(self, dormant: np.ndarray, rng: np.random.Generator) -> None:
@@ -281,7 +291,7 @@ class PhysicsSubstrate:
             goal = self.walk_target[walkers] + np.where(pivot[:, None] >= 0, pos[pivot], 0.0)
             force[walkers] = self.moves.drive.towards(goal, pos[walkers], vel[walkers])
         self.bonds.break_overloaded(pos)
-        self.bodies.set_forces(force)
+        self.bodies.set_forces(self.hardware.actuate(force))
         self.space.step(self.params.dt)
         if self.measure_overlap:
             self.peak_overlap = max(self.peak_overlap, self._overlap(self.bodies.state()[0]))
@@ -315,6 +325,7 @@ class PhysicsSubstrate:
                         light=self.light_code.copy(), contacts=self.contacts(),
                         moves_started=self.moved,
                         moves_completed=self.moves.completed - self._completed_before,
+                        failed=self.hardware.failed.copy(),
                         extra={"overlap": self._overlap(self.positions),
                                "moves_abandoned": self.moves.abandoned,
                                "bonds_broken": self.bonds.broken})
