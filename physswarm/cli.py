@@ -11,6 +11,9 @@
                         [--out PNG]
     physswarm sweep WORLD --grid KEY=V1,V2,... [--seeds 0-4] [--substrate lattice,physics]
                         [--controller NAME] [--steps N] [--set KEY=VALUE ...] --out FILE.csv
+    physswarm robustness --imperfection KEY[,KEY] [--levels V1,V2,...] [--world W1,W2,...]
+                        [--substrate lattice,physics] [--seeds 0-4] [--steps CAP]
+                        [--set KEY=VALUE ...] --out DIR
     physswarm worlds [--keys [--controller NAME]]
 
 Bad input exits with status 2 and one line naming the offending key or value, before anything
@@ -92,6 +95,24 @@ def build_parser() -> argparse.ArgumentParser:
     p_sweep.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE")
     p_sweep.add_argument("--out", type=Path, required=True, help="CSV file, one row per run")
     _add_executor_options(p_sweep)
+
+    p_robust = sub.add_parser("robustness", help="sweep one hardware imperfection over levels "
+                                                 "on both substrates: CSV and PNG per key")
+    p_robust.add_argument("--imperfection", required=True, metavar="KEY[,KEY]",
+                          help="hardware key(s) to sweep, one at a time (see 'worlds --keys')")
+    p_robust.add_argument("--levels", metavar="V1,V2,...",
+                          help="levels to try (default: a five-level ladder per key; only with "
+                               "one --imperfection)")
+    p_robust.add_argument("--world", default="light,wall_gap5,growth", metavar="W1,W2,...",
+                          help="worlds (default light,wall_gap5,growth)")
+    p_robust.add_argument("--substrate", default="lattice,physics", metavar="NAME[,NAME]")
+    p_robust.add_argument("--seeds", default="0-4", help="seed range or list (default 0-4)")
+    p_robust.add_argument("--steps", type=_whole("--steps", 1),
+                          help="cap on each run's steps (default 4000, or the world's if fewer)")
+    p_robust.add_argument("--set", dest="overrides", action="append", default=[],
+                          metavar="KEY=VALUE")
+    p_robust.add_argument("--out", type=Path, required=True, help="folder for the CSV and PNG")
+    _add_executor_options(p_robust)
 
     p_validate = sub.add_parser("validate", help="run the paper's claims on both substrates and "
                                                  "write a report")
@@ -177,7 +198,9 @@ def format_summary(s: dict, wall_time: float, out: Path) -> str:
         f"{s['world']} on {s['substrate']}, seed {s['seed']}: {s['steps_run']} steps "
         f"in {wall_time:.1f} s{' (interrupted)' if s['interrupted'] else ''}",
         f"  light {light}; modules {s['modules_initial']} -> {s['active_final']} active, "
-        f"{s['dormant_final']} dormant; {s['groups_final']} group(s)",
+        f"{s['dormant_final']} dormant"
+        + (f", {s['failed_final']} failed" if s.get("failed_final") else "")
+        + f"; {s['groups_final']} group(s)",
         f"  mean shape index {s['shape_index_mean']:.3f} (raw {s['shape_raw_mean']:.3f}); "
         f"{s['moves_per_step']:.1f} moves per step" if s["shape_index_mean"] is not None else "",
         f"  wrote {out}/summary.json and {out}/metrics.csv",
@@ -268,6 +291,30 @@ def cmd_sweep(args) -> int:
                        overrides=_overrides(args), store=store, executor=executor)
     print(batch.table(rows, list(grid)))
     print(f"wrote {args.out} (runs in the store '{args.store}')")
+    return 0
+
+
+def cmd_robustness(args) -> int:
+    from physswarm import batch, robustness
+
+    imperfections = robustness.parse_imperfections(args.imperfection)
+    if args.levels is not None and len(imperfections) > 1:
+        raise UsageError("--levels needs a single --imperfection")
+    levels = {key: robustness.parse_levels(key, args.levels) for key in imperfections}
+    world_names = [name.strip() for name in args.world.split(",")]
+    substrates = batch.parse_substrates(args.substrate)
+    seeds = batch.parse_seeds(args.seeds)
+    cap = robustness.DEFAULT_CAP if args.steps is None else args.steps
+    _report_folder(args.out)
+    for key in imperfections:  # every plan is checked before anything runs
+        robustness.plan(key, levels[key], world_names, substrates, seeds, cap, args.overrides)
+    store, executor = _executor(args)
+    for key in imperfections:
+        rows = robustness.curves(key, levels[key], world_names, substrates, seeds, args.out,
+                                 cap, args.overrides, store, executor)
+        print(robustness.table(rows))
+        print(f"wrote {args.out}/robustness-{key}.csv and .png (runs in the store "
+              f"'{args.store}')")
     return 0
 
 
@@ -509,7 +556,7 @@ def main(argv: list[str] | None = None) -> int:
         try:
             args = build_parser().parse_args(argv)
             status = {"run": cmd_run, "sweep": cmd_sweep, "worlds": cmd_worlds, "plot": cmd_plot,
-                      "panel": cmd_panel, "validate": cmd_validate,
+                      "panel": cmd_panel, "validate": cmd_validate, "robustness": cmd_robustness,
                       "report": cmd_report}[args.command](args)
             sys.stdout.flush()  # here, not at exit, so that a closed pipe is reported
             return status

@@ -1,0 +1,171 @@
+"""Robustness curves: how far each claim survives one imperfection of the hardware.
+
+    physswarm robustness --imperfection msg_success_rate --levels 1,0.9,0.75,0.5,0.25 \\
+        --world light,wall_gap5,growth --substrate lattice,physics --seeds 0-4 --steps 4000 \\
+        --out robustness/
+
+sweeps one hardware key (`physswarm.hardware.KEYS`) over levels on every world and substrate,
+and writes per level the fraction of seeds that reach the light, the median steps to it (of
+those that do), the mean shape index and the mean number of groups at the end, as
+``robustness-KEY.csv`` and ``robustness-KEY.png``. The runs go through the run store and the
+executor (`physswarm.batch.plan`, `physswarm.executor.execute`): a run already stored is never
+run again, and an interrupted sweep started again runs only what is missing.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+from pathlib import Path
+
+import numpy as np
+
+from physswarm import batch
+from physswarm import world as worlds
+from physswarm.executor import Executor, execute
+from physswarm.files import replacing, write_atomic
+from physswarm.store import RunKey, Store
+
+#: Levels swept when none are given, from perfect to clearly broken on the light case.
+DEFAULT_LEVELS: dict[str, list] = {
+    "msg_success_rate": [1.0, 0.9, 0.75, 0.5, 0.25],
+    "face_miss_rate": [0.0, 0.05, 0.1, 0.2, 0.4],
+    "face_phantom_rate": [0.0, 0.05, 0.1, 0.2, 0.4],
+    "light_noise": [0, 15, 30, 60, 90],
+    "light_flip_rate": [0.0, 0.1, 0.2, 0.3, 0.5],
+    "thrust_factor_sd": [0.0, 0.1, 0.2, 0.3, 0.5],
+    "thrust_bias": [0, 5, 10, 20, 40],
+    "thrust_noise": [0, 10, 20, 45, 90],
+    "skip_rate": [0.0, 0.1, 0.2, 0.4, 0.6],
+    "failure_rate": [0.0, 3e-5, 1e-4, 3e-4, 1e-3],
+}
+#: Run length cap when none is given (a world's own `steps` is used when it is shorter).
+DEFAULT_CAP = 4000
+DEFAULT_WORLDS = ("light", "wall_gap5", "growth")
+COLUMNS = ("imperfection", "level", "world", "substrate", "seeds", "light", "reached",
+           "fraction_reached", "median_steps_to_light", "shape_index_mean", "groups_final_mean",
+           "large_groups_final_mean", "failed_final_mean")
+
+
+def parse_imperfections(text: str) -> list[str]:
+    """``msg_success_rate,failure_rate`` -> the hardware keys named (each checked)."""
+    names = [name.strip() for name in text.split(",")]
+    for name in names:
+        if name not in DEFAULT_LEVELS:
+            raise worlds.WorldError(f"--imperfection '{name}' is not one of "
+                                    f"{', '.join(DEFAULT_LEVELS)}")
+    return names
+
+
+def parse_levels(imperfection: str, text: str | None) -> list:
+    """``1,0.9,0.5`` -> levels of `imperfection` (its `DEFAULT_LEVELS` when None); `plan`
+    checks each against the key's range, as a world key."""
+    if text is None:
+        return DEFAULT_LEVELS[imperfection]
+    return batch.parse_grid([f"{imperfection}={text}"])[imperfection]
+
+
+def plan(imperfection: str, levels: list, world_names, substrates, seeds, cap: int,
+         overrides=()) -> dict[tuple[str, object], list[RunKey]]:
+    """(world, level) -> the run keys of every substrate and seed, each run capped at `cap`
+    steps (or its world's own, if fewer)."""
+    keys = {}
+    for name in world_names:
+        steps = min(cap, worlds.load(name, overrides).steps)
+        for level in levels:
+            keys[name, level] = batch.plan(name, {imperfection: [level]}, seeds, substrates,
+                                           steps, overrides)
+    return keys
+
+
+def curves(imperfection: str, levels: list, world_names, substrates, seeds, out: Path,
+           cap: int = DEFAULT_CAP, overrides=(), store: Store | None = None,
+           executor: Executor = Executor(), progress: bool | None = None) -> list[dict]:
+    """Run what is missing, then write DIR/robustness-KEY.csv and .png; returns the rows."""
+    planned = plan(imperfection, levels, world_names, substrates, seeds, cap, overrides)
+    store = store or Store()
+    execute([key for keys in planned.values() for key in keys], store, executor,
+            progress=progress, label=f"robustness {imperfection}")
+    rows = []
+    for (name, level), keys in planned.items():
+        for substrate in substrates:
+            runs = [store.get(key).summary for key in keys if key.substrate == substrate]
+            rows.append(_row(imperfection, level, name, substrate, runs))
+    out.mkdir(parents=True, exist_ok=True)
+    buffer = io.StringIO()
+    writer = csv.DictWriter(buffer, fieldnames=COLUMNS, lineterminator="\n")
+    writer.writeheader()
+    writer.writerows(rows)
+    write_atomic(out / f"robustness-{imperfection}.csv", buffer.getvalue())
+    draw(rows, imperfection, out / f"robustness-{imperfection}.png")
+    return rows
+
+
+def _row(imperfection: str, level, world: str, substrate: str, runs: list[dict]) -> dict:
+    light = bool(runs[0]["params"]["light"])
+    reached = [r["steps_to_light"] for r in runs if r["steps_to_light"] is not None]
+    return {
+        "imperfection": imperfection, "level": level, "world": world, "substrate": substrate,
+        "seeds": len(runs), "light": int(light), "reached": len(reached) if light else "",
+        "fraction_reached": len(reached) / len(runs) if light else "",
+        "median_steps_to_light": float(np.median(reached)) if reached else "",
+        "shape_index_mean": _mean(runs, "shape_index_mean"),
+        "groups_final_mean": _mean(runs, "groups_final"),
+        "large_groups_final_mean": _mean(runs, "large_groups_final"),
+        "failed_final_mean": _mean(runs, "failed_final"),
+    }
+
+
+def _mean(runs: list[dict], field: str):
+    values = [r[field] for r in runs if r[field] is not None]
+    return float(np.mean(values)) if values else ""
+
+
+def draw(rows: list[dict], imperfection: str, out: Path) -> Path:
+    """Four panels against the level: fraction reaching the light, median steps to it, mean
+    shape index, mean groups at the end; one line per world and substrate."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(10, 8), dpi=100, layout="constrained")
+    FigureCanvasAgg(fig)
+    axes = fig.subplots(2, 2, sharex=True).ravel()
+    panels = (("fraction_reached", "fraction of seeds reaching the light"),
+              ("median_steps_to_light", "median steps to the light"),
+              ("shape_index_mean", "mean shape index"),
+              ("groups_final_mean", "groups at the end (mean)"))
+    lines = dict.fromkeys((r["world"], r["substrate"]) for r in rows)
+    for i, (world, substrate) in enumerate(lines):
+        mine = [r for r in rows if (r["world"], r["substrate"]) == (world, substrate)]
+        style = dict(color=f"C{i % 10}", marker="o" if substrate == "lattice" else "s",
+                     ls="-" if substrate == "physics" else "--", label=f"{world} ({substrate})")
+        for ax, (column, _) in zip(axes, panels):
+            points = [(r["level"], r[column]) for r in mine if r[column] != ""]
+            if points:
+                ax.plot(*zip(*points), **style)
+    seeds = max(r["seeds"] for r in rows)
+    for ax, (_, title) in zip(axes, panels):
+        ax.set_title(title, fontsize="medium")
+        ax.grid(True, lw=0.4, alpha=0.5)
+    for ax in axes[2:]:
+        ax.set_xlabel(imperfection)
+    axes[0].set_ylim(-0.05, 1.05)
+    axes[0].legend(fontsize="small", loc="best")
+    fig.suptitle(f"Robustness to {imperfection} ({seeds} seeds per point)")
+    with replacing(Path(out), ".tmp.png") as tmp:
+        fig.savefig(tmp, dpi=100, format="png")
+    return out
+
+
+def table(rows: list[dict]) -> str:
+    """The rows as aligned text, for the terminal."""
+    lines = [f"{'level':>8s} {'world':10s} {'substrate':9s} {'light':>6s} {'median':>7s} "
+             f"{'shape':>6s} {'groups':>6s} {'failed':>6s}"]
+    for r in rows:
+        light = f"{r['reached']}/{r['seeds']}" if r["light"] else "-"
+        median = r["median_steps_to_light"]
+        lines.append(f"{r['level']!s:>8s} {r['world']:10s} {r['substrate']:9s} {light:>6s} "
+                     f"{'-' if median == '' else f'{median:.0f}':>7s} "
+                     f"{r['shape_index_mean']:6.3f} {r['groups_final_mean']:6.2f} "
+                     f"{r['failed_final_mean']:6.1f}")
+    return "\n".join(lines)
