@@ -35,7 +35,7 @@ import numpy as np
 
 from physswarm.contract import MessageChannel, deliver
 from physswarm.keys import Key, one_of
-from physswarm.view import FACES, LIGHT_LIT, LIGHT_SHADOWED, FaceView
+from physswarm.view import FACES, LIGHT_LIT, LIGHT_NONE, LIGHT_SHADOWED, FaceView
 
 _number = (int, float)
 _NEXT_FACE = (np.arange(FACES) + 1) % FACES
@@ -132,13 +132,10 @@ class Hardware:
         self.factor = np.ones(n_modules)
         self.bias = np.zeros(n_modules)
         if rng is not None:  # drawn once, in this order, whatever the levels
-            self.factor = np.maximum(1.0 + params.thrust_factor_sd * rng.standard_normal(n_modules), 0.0)
+            spread = params.thrust_factor_sd * rng.standard_normal(n_modules)
+            self.factor = np.maximum(1.0 + spread, 0.0)
             self.bias = np.radians(params.thrust_bias) * rng.standard_normal(n_modules)
         self.heading = self.bias.copy()  # this step's thrust rotation, radians
-
-    @property
-    def imperfect(self) -> bool:
-        return self.rng is not None
 
     def begin_step(self, sub) -> None:
         """Failures and skipped steps of this control step, and its thrust direction noise."""
@@ -160,27 +157,7 @@ class Hardware:
 
     def sense(self, view: FaceView) -> FaceView:
         """What the sensors of the view's modules report of it."""
-        p, rng = self.params, self.rng
-        if rng is None:
-            return view
-        neighbour, blocked = view.neighbour, view.blocked
-        if p.face_miss_rate > 0:
-            neighbour = np.where(rng.random(neighbour.shape) < p.face_miss_rate, -1, neighbour)
-        if p.face_phantom_rate > 0:
-            blocked = blocked | (view.empty & (rng.random(blocked.shape) < p.face_phantom_rate))
-        occupied = neighbour >= 0
-        light_dir, light = view.light_dir, view.light
-        if p.light_noise > 0:
-            turn = np.radians(p.light_noise) * rng.standard_normal(len(view))
-            light_dir = rotate(light_dir, turn)
-        if p.light_flip_rate > 0:
-            flip = rng.random(len(view)) < p.light_flip_rate
-            light = np.where(flip & (light == LIGHT_LIT), LIGHT_SHADOWED,
-                             np.where(flip & (light == LIGHT_SHADOWED), LIGHT_LIT, light))
-            light = light.astype(view.light.dtype)
-        return replace(view, neighbour=neighbour, blocked=blocked,
-                       linked=view.linked & occupied & occupied[:, _NEXT_FACE],
-                       light_dir=light_dir, light=light)
+        return view if self.rng is None else sense(view, self.params, self.rng)
 
     def carried_out(self, view: FaceView, faces: np.ndarray) -> np.ndarray:
         """The faces chosen on a sensed view that the modules do go through: none for a
@@ -195,6 +172,29 @@ class Hardware:
         if self.rng is None:
             return force
         return rotate(force, self.heading) * self.factor[:, None]
+
+
+def sense(view: FaceView, p: HardwareParams, rng: np.random.Generator) -> FaceView:
+    """`view` as faulty sensors report it: each neighbour missed with ``face_miss_rate`` (the
+    face reads empty), each empty face read blocked with ``face_phantom_rate``, the light
+    direction turned by Gaussian noise, and lit and shadowed swapped with ``light_flip_rate``
+    (no light, or a wall's shadow, stays so). Each draw is one module's own (a row)."""
+    neighbour, blocked = view.neighbour, view.blocked
+    if p.face_miss_rate > 0:
+        neighbour = np.where(rng.random(neighbour.shape) < p.face_miss_rate, -1, neighbour)
+    if p.face_phantom_rate > 0:
+        blocked = blocked | (view.empty & (rng.random(blocked.shape) < p.face_phantom_rate))
+    occupied = neighbour >= 0
+    light_dir, light = view.light_dir, view.light
+    if p.light_noise > 0:
+        light_dir = rotate(light_dir, np.radians(p.light_noise) * rng.standard_normal(len(view)))
+    if p.light_flip_rate > 0:
+        flip = rng.random(len(view)) < p.light_flip_rate
+        swapped = np.where(light == LIGHT_LIT, LIGHT_SHADOWED, LIGHT_LIT)
+        light = np.where(flip & (light != LIGHT_NONE), swapped, light).astype(view.light.dtype)
+    return replace(view, neighbour=neighbour, blocked=blocked,
+                   linked=view.linked & occupied & occupied[:, _NEXT_FACE],
+                   light_dir=light_dir, light=light)
 
 
 def rotate(vectors: np.ndarray, angle: np.ndarray) -> np.ndarray:

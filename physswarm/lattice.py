@@ -57,6 +57,7 @@ class LatticeSubstrate:
     started is completed (`moves_started` = `moves_completed`)."""
 
     name = "lattice"
+    hardware: hardware.Hardware  # set by hardware.fit
 
     def __init__(self, world: World, controller, rng: np.random.Generator):
         self.world, self.controller = world, controller

@@ -69,6 +69,17 @@ class ScriptedRng:
         return self.picks
 
 
+class ScriptedUniform:
+    """Stands in for a Generator's `random`: hands out prescribed draws, one row per module."""
+
+    def __init__(self, draws):
+        self.draws = np.asarray(draws)
+
+    def random(self, size):
+        assert tuple(size) == self.draws.shape
+        return self.draws
+
+
 @pytest.fixture
 def rng():
     return np.random.default_rng(12345)

@@ -4,8 +4,9 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from conftest import ScriptedRng, lattice_view
+from conftest import ScriptedRng, ScriptedUniform, lattice_view
 from physswarm.contract import PerfectChannel
+from physswarm.hardware import HardwareParams, LossyChannel, sense
 from physswarm.controllers import turing
 from physswarm.controllers.turing import TuringParams
 from physswarm.hexgrid import HexGrid
@@ -27,11 +28,19 @@ def distances_from(cell: int, upto: int) -> np.ndarray:
     return dist
 
 
-def centre_potential(occupied: np.ndarray, picks_by_cell: np.ndarray, rounds: int) -> float:
+def centre_potential(occupied: np.ndarray, picks_by_cell: np.ndarray, rounds: int,
+                     hardware=None) -> float:
+    """The centre module's potential; `hardware` = (msg_success_rate, face_miss_rate, loss
+    draws by cell, miss draws by cell) reads through imperfect sensors and a lossy channel."""
     cells = np.flatnonzero(occupied)
     cells = np.r_[CENTRE, cells[cells != CENTRE]]  # the watched module is row 0
     view = lattice_view([tuple(GRID.col_row(c)) for c in cells], width=SIZE, height=SIZE)
-    counts = turing.exchange_tokens(view, PerfectChannel(), len(cells), TuringParams(X=8, rounds=rounds),
+    channel = PerfectChannel()
+    if hardware is not None:
+        success, miss, loss_draws, miss_draws = hardware
+        view = sense(view, HardwareParams(face_miss_rate=miss), ScriptedUniform(miss_draws[cells]))
+        channel = LossyChannel(success, ScriptedUniform(loss_draws[cells]))
+    counts = turing.exchange_tokens(view, channel, len(cells), TuringParams(X=8, rounds=rounds),
                                     ScriptedRng(picks_by_cell[cells]))
     return turing.potential(counts, 0.3)[0]
 
@@ -49,6 +58,25 @@ def test_potential_ignores_modules_beyond_k_faces(k, seed, density):
     far = dist > k
     changed[far] = rng.random(far.sum()) < 0.5  # rearrange everything beyond k faces
     assert centre_potential(changed, picks, k) == before
+
+
+@settings(max_examples=60, deadline=None)
+@given(k=st.integers(1, 4), seed=st.integers(0, 2**32 - 1), density=st.floats(0.3, 0.9),
+       success=st.floats(0.3, 1.0), miss=st.floats(0.0, 0.3))
+def test_locality_holds_with_lost_messages_and_missed_neighbours(k, seed, density, success, miss):
+    """Each module's sensing and message draws are its own: still nothing beyond k faces
+    reaches the centre's potential."""
+    rng = np.random.default_rng(seed)
+    dist = distances_from(CENTRE, k)
+    occupied = (rng.random(GRID.size) < density) & (dist <= k + 3)
+    occupied[CENTRE] = True
+    picks = rng.integers(0, 6, size=(GRID.size, k))
+    hardware = (success, miss, rng.random((GRID.size, k)), rng.random((GRID.size, 6)))
+    before = centre_potential(occupied, picks, k, hardware)
+    changed = occupied.copy()
+    far = dist > k
+    changed[far] = rng.random(far.sum()) < 0.5
+    assert centre_potential(changed, picks, k, hardware) == before
 
 
 def test_a_module_within_k_faces_does_change_it():

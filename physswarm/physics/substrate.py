@@ -81,6 +81,7 @@ class PhysicsSubstrate:
     A `physswarm.contract.Substrate`."""
 
     name = "physics"
+    hardware: hardware.Hardware  # set by hardware.fit
 
     def __init__(self, world: World, controller, rng: np.random.Generator,
                  layout: tuple[np.ndarray, np.ndarray] | None = None):

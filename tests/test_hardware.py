@@ -1,0 +1,274 @@
+"""Imperfect hardware: each imperfection does what its key says, and nothing else changes.
+
+Rates are checked against their settings over many draws, within five standard errors (a
+broken implementation, e.g. one that applies a rate twice or to the wrong faces, is off by far
+more). Runs are short: the statistics come from the draws, not from long simulations.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from conftest import face_view, lattice_view
+from physswarm import cli, hardware
+from physswarm import world as worlds
+from physswarm.contract import control_step
+from physswarm.hardware import Hardware, HardwareParams, LossyChannel
+from physswarm.invariants import checker
+from physswarm.run import make_substrate
+from physswarm.view import LIGHT_LIT, LIGHT_NONE, LIGHT_SHADOWED
+
+#: A 30 x 30 light world: 37 active modules and about 80 dormant ones, cheap on disks.
+SMALL = ["width=30", "height=30", "start=[20,15]", "light_source=[5,15]", "R=3", "q=0.1"]
+ALL_ON = ["msg_success_rate=0.8", "face_miss_rate=0.05", "face_phantom_rate=0.05",
+          "light_noise=20", "light_flip_rate=0.1", "skip_rate=0.1", "failure_rate=0.002",
+          "thrust_factor_sd=0.3", "thrust_bias=10", "thrust_noise=20"]
+
+
+def within(observed: float, p: float, n: int, sigmas: float = 5.0) -> bool:
+    return abs(observed - p) <= sigmas * np.sqrt(p * (1 - p) / n) + 1e-12
+
+
+def full_view(n: int):
+    """n modules with a neighbour on every face."""
+    return face_view(np.tile(np.arange(6), (n, 1)))
+
+
+@pytest.mark.parametrize("rate", [0.9, 0.5])
+def test_messages_arrive_at_their_success_rate_on_occupied_faces_only(rate):
+    channel = LossyChannel(rate, np.random.default_rng(1))
+    view = full_view(2000)
+    faces = np.random.default_rng(2).integers(0, 6, size=(2000, 10))
+    arrived = channel.senders(view, faces) >= 0
+    assert within(arrived.mean(), rate, arrived.size)
+    values, heard = channel.read(view, np.arange(6.0) + 1)
+    assert within(heard.mean(), rate, heard.size)
+    assert (values[heard] > 0).all() and (values[~heard] == 0).all()
+    empty = face_view(np.full((50, 6), -1))
+    assert not channel.read(empty, np.ones(6))[1].any()
+    assert (channel.senders(empty, faces[:50]) == -1).all()
+
+
+def test_face_sensing_errors_match_their_rates():
+    hw = Hardware(HardwareParams(face_miss_rate=0.2, face_phantom_rate=0.1), 1,
+                  np.random.default_rng(3))
+    # half the faces hold a neighbour, half are empty, one is a wall
+    neighbour = np.tile([0, 1, 2, -1, -1, -1], (4000, 1))
+    blocked = np.zeros((4000, 6), bool)
+    blocked[:, 5] = True
+    view = face_view(neighbour, blocked=blocked)
+    seen = hw.sense(view)
+    missed = (seen.neighbour[:, :3] < 0)
+    assert within(missed.mean(), 0.2, missed.size)
+    assert (seen.neighbour[:, :3][~missed] == neighbour[:, :3][~missed]).all()
+    assert not seen.blocked[:, :3][missed].any()  # a missed neighbour reads empty
+    phantom = seen.blocked[:, 3:5]
+    assert within(phantom.mean(), 0.1, phantom.size)
+    assert seen.blocked[:, 5].all() and (seen.neighbour[:, 3:] == -1).all()
+    assert not (seen.linked & ~(seen.occupied & np.roll(seen.occupied, -1, axis=1))).any()
+
+
+def test_light_noise_and_flips_match_their_settings():
+    hw = Hardware(HardwareParams(light_noise=20, light_flip_rate=0.25), 1,
+                  np.random.default_rng(4))
+    n = 8000
+    codes = np.tile(np.array([LIGHT_LIT, LIGHT_SHADOWED, LIGHT_NONE, LIGHT_LIT], np.int8), n // 4)
+    view = face_view(np.full((n, 6), -1), light_dir=np.tile([1.0, 0.0], (n, 1)), light=codes)
+    seen = hw.sense(view)
+    angle = np.degrees(np.arctan2(seen.light_dir[:, 1], seen.light_dir[:, 0]))
+    assert abs(angle.std() - 20) < 5 * 20 / np.sqrt(2 * n) and abs(angle.mean()) < 5 * 20 / np.sqrt(n)
+    assert np.allclose(np.linalg.norm(seen.light_dir, axis=1), 1.0)
+    sensed = codes != LIGHT_NONE
+    flipped = seen.light[sensed] != codes[sensed]
+    assert within(flipped.mean(), 0.25, flipped.size)
+    assert set(np.unique(seen.light[sensed])) <= {LIGHT_LIT, LIGHT_SHADOWED}
+    assert (seen.light[~sensed] == LIGHT_NONE).all()  # no light, or a wall's shadow, stays so
+
+
+class _Swarm:
+    """The part of a substrate `Hardware.begin_step` touches."""
+
+    def __init__(self, n):
+        self.active, self.potential, self.failures = np.ones(n, bool), np.ones(n), []
+
+    def fail(self, modules, release_bonds):
+        self.failures.append(modules)
+
+
+@pytest.mark.parametrize("cap", [-1, 25])
+def test_failures_and_skipped_steps_match_their_rates(cap):
+    n, steps, rate = 500, 200, 0.003
+    hw = Hardware(HardwareParams(failure_rate=rate, failure_cap=cap, skip_rate=0.3), n,
+                  np.random.default_rng(5 + cap))
+    swarm, awake = _Swarm(n), []
+    for _ in range(steps):
+        hw.begin_step(swarm)
+        awake.append(hw.awake[~hw.failed])
+    failed = int(hw.failed.sum())
+    expected = n * (1 - (1 - rate) ** steps)
+    if cap < 0:
+        assert abs(failed - expected) <= 5 * np.sqrt(expected * (1 - expected / n))
+    else:
+        assert failed == cap < expected
+    assert not swarm.active[hw.failed].any() and swarm.active[~hw.failed].all()
+    assert (swarm.potential[hw.failed] == 0).all()
+    assert sorted(np.concatenate(swarm.failures).tolist()) == np.flatnonzero(hw.failed).tolist()
+    assert not hw.awake[hw.failed].any()
+    awake = np.concatenate(awake)
+    assert within(1 - awake.mean(), 0.3, awake.size)
+
+
+def test_thrust_factor_and_bias_are_drawn_once_and_noise_each_step():
+    n = 4000
+    hw = Hardware(HardwareParams(thrust_factor_sd=0.2, thrust_bias=10, thrust_noise=5), n,
+                  np.random.default_rng(6))
+    assert abs(hw.factor.std() - 0.2) < 0.02 and abs(hw.factor.mean() - 1) < 0.02
+    assert abs(np.degrees(hw.bias).std() - 10) < 1
+    swarm, force = _Swarm(n), np.tile([2.0, 0.0], (n, 1))
+    turns = []
+    for _ in range(3):
+        hw.begin_step(swarm)
+        out = hw.actuate(force)
+        assert np.allclose(np.linalg.norm(out, axis=1), 2 * hw.factor)
+        turns.append(np.arctan2(out[:, 1], out[:, 0]) - hw.bias)
+    assert all(abs(np.degrees(t).std() - 5) < 0.5 for t in turns)
+    assert not np.allclose(turns[0], turns[1])
+
+
+def _run(substrate, world, steps, seed, imperfect=None):
+    """Snapshots (as bytes) of `steps` control steps."""
+    rng = np.random.default_rng(seed)
+    sub = make_substrate(substrate, world, rng)
+    if imperfect is not None:
+        hardware.fit(sub, world.params, rng, imperfect=imperfect)
+    out = []
+    for step in range(1, steps + 1):
+        control_step(sub, rng)
+        snap = sub.snapshot(step)
+        out.append(b"".join(np.ascontiguousarray(a).tobytes() for a in (
+            snap.positions, snap.active, snap.potential, snap.light, snap.failed)))
+    return out
+
+
+@pytest.mark.parametrize("substrate, steps", [("lattice", 120), ("physics", 25)])
+def test_zero_imperfection_installed_gives_the_perfect_run_byte_for_byte(substrate, steps):
+    """The hardware installed with every key at zero draws from its own generator only: the
+    run is the one without it, byte for byte."""
+    world = worlds.load("light", SMALL)
+    assert _run(substrate, world, steps, 7, imperfect=True) == _run(substrate, world, steps, 7)
+
+
+@pytest.mark.parametrize("substrate, steps", [("lattice", 120), ("physics", 25)])
+def test_same_seed_same_bytes_with_noise_on(substrate, steps):
+    world = worlds.load("light", [*SMALL, *ALL_ON])
+    first = _run(substrate, world, steps, 8)
+    assert first == _run(substrate, world, steps, 8)
+    assert first != _run(substrate, worlds.load("light", SMALL), steps, 8)
+
+
+@pytest.mark.parametrize("substrate, steps, bonds", [("lattice", 150, "release"),
+                                                     ("physics", 40, "release"),
+                                                     ("physics", 40, "keep")])
+def test_a_failed_module_never_moves_again(substrate, steps, bonds):
+    world = worlds.load("light", [*SMALL, "failure_rate=0.01", f"failed_bonds={bonds}"])
+    rng = np.random.default_rng(9)
+    sub = make_substrate(substrate, world, rng)
+    check = checker(sub)  # also holds failed modules failed (and in their cell)
+    hw, since, where = sub.hardware, {}, {}
+    for step in range(1, steps + 1):
+        control_step(sub, rng)
+        check.check(step)
+        for m in np.flatnonzero(hw.failed):
+            since.setdefault(m, step)
+            where.setdefault(m, sub.cell[m] if substrate == "lattice" else None)
+        assert not sub.active[hw.failed].any()
+        if substrate == "lattice":
+            assert all(sub.cell[m] == c for m, c in where.items())
+        else:
+            assert not sub.moves.moving[hw.failed].any()
+            assert not np.isin(sub._walkers, np.flatnonzero(hw.failed)).any()
+            if bonds == "release":  # no bond holds a module that failed before this step
+                held = np.isin(sub.bonds.pairs, [m for m, s in since.items() if s < step])
+                assert not held.any()
+    assert len(since) >= 3
+    summary = sub.snapshot(steps)
+    assert summary.failed_mask.sum() == len(since)
+
+
+def test_noise_keeps_disks_physical_and_out_of_the_wall():
+    """Thrust far off in size and direction, against a wall: invariants hold, no NaN, no
+    module gets through the wall."""
+    world = worlds.load("wall_gap5", [*ALL_ON, "thrust_factor_sd=1", "thrust_noise=180",
+                                      "failure_rate=0"])
+    x0, x1 = world.wall_rects()[0, [0, 2]]
+    centre = np.array([x1 + 0.5, 20.0])
+    cells = [(i + 0.5 * (j % 2), j * np.sqrt(3) / 2) for j in range(-2, 3) for i in range(0, 4)]
+    positions = centre + np.array(cells)
+    rng = np.random.default_rng(10)
+    from physswarm.physics import PhysicsSubstrate
+    from physswarm.registry import controller_class
+
+    sub = PhysicsSubstrate(world, controller_class("turing")(world.params), rng,
+                           layout=(positions, np.ones(len(positions), bool)))
+    check = checker(sub)
+    for step in range(1, 31):
+        control_step(sub, rng)
+        check.check(step)
+        assert np.isfinite(sub.positions).all() and np.isfinite(sub.potential).all()
+        assert (sub.positions[:, 0] > x1).all()
+
+
+@pytest.mark.parametrize("override, named", [
+    ("msg_success_rate=1.5", "msg_success_rate"), ("face_miss_rate=-0.1", "face_miss_rate"),
+    ("light_noise=200", "light_noise"), ("failure_cap=-2", "failure_cap"),
+    ("failed_bonds=glue", "failed_bonds"), ("skip_rate=true", "skip_rate"),
+])
+def test_bad_hardware_values_are_one_line_errors(override, named, capsys, tmp_path):
+    with pytest.raises(worlds.WorldError, match=f"'{named}'"):
+        worlds.load("light", [override])
+    assert cli.main(["run", "light", "--set", override, "--out", str(tmp_path / "r")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and named in err and not (tmp_path / "r").exists()
+
+
+def test_robustness_command_rejects_bad_input_in_one_line(capsys, tmp_path):
+    for argv in (["--imperfection", "nope"],
+                 ["--imperfection", "msg_success_rate", "--levels", "1,2"],
+                 ["--imperfection", "msg_success_rate,failure_rate", "--levels", "1"]):
+        assert cli.main(["robustness", *argv, "--out", str(tmp_path / "o")]) == 2
+        assert capsys.readouterr().err.count("\n") == 1
+    assert not (tmp_path / "o").exists()
+
+
+def test_robustness_curves_come_from_the_store(tmp_path):
+    from physswarm import robustness
+    from physswarm.executor import Executor
+    from physswarm.store import Store
+
+    store = Store(tmp_path / "store")
+    rows = robustness.curves("failure_rate", [0.0, 0.05], ["light"], ["lattice"], [1, 2],
+                             tmp_path / "out", cap=30, store=store, executor=Executor(workers=1),
+                             progress=False)
+    assert [(r["level"], r["seeds"]) for r in rows] == [(0.0, 2), (0.05, 2)]
+    assert rows[0]["failed_final_mean"] == 0 and rows[1]["failed_final_mean"] > 0
+    assert (tmp_path / "out" / "robustness-failure_rate.png").stat().st_size > 1000
+    text = (tmp_path / "out" / "robustness-failure_rate.csv").read_text().splitlines()
+    assert text[0].startswith("imperfection,level") and len(text) == 3
+    assert len(list((tmp_path / "store" / "runs").iterdir())) == 4
+    assert robustness.curves("failure_rate", [0.0, 0.05], ["light"], ["lattice"], [1, 2],
+                             tmp_path / "out", cap=30, store=store, progress=False) == rows
+
+
+def test_failed_modules_have_their_own_colour(tmp_path):
+    from physswarm import render
+    from physswarm.render import Renderer
+
+    from test_render import SIZE, close_to, pixel, small_case
+
+    scene, snap = small_case()
+    failed = np.zeros(5, bool)
+    failed[4] = True
+    snap = type(snap)(**{**snap.__dict__, "failed": failed})
+    r = Renderer(SIZE)
+    assert close_to(pixel(r.render(snap, scene), r, scene, snap.positions[4]), render.FAILED)
