@@ -150,7 +150,7 @@ def draw(rows: list[dict], imperfection: str, out: Path) -> Path:
     for ax in axes[2:]:
         ax.set_xlabel(imperfection)
     axes[0].set_ylim(-0.05, 1.05)
-    axes[0].legend(fontsize="small", loc="best")
+    axes[2].legend(fontsize="small", loc="best")  # every line has a shape index
     fig.suptitle(f"Robustness to {imperfection} ({seeds} seeds per point)")
     with replacing(Path(out), ".tmp.png") as tmp:
         fig.savefig(tmp, dpi=100, format="png")
