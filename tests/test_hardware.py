@@ -272,3 +272,23 @@ def test_failed_modules_have_their_own_colour(tmp_path):
     snap = type(snap)(**{**snap.__dict__, "failed": failed})
     r = Renderer(SIZE)
     assert close_to(pixel(r.render(snap, scene), r, scene, snap.positions[4]), render.FAILED)
+
+
+def test_the_checker_catches_a_failed_module_that_works_or_moves():
+    from physswarm.invariants import Violation
+
+    world = worlds.load("light", [*SMALL, "failure_rate=0.5", "failure_cap=1"])
+    rng = np.random.default_rng(11)
+    sub = make_substrate("lattice", world, rng)
+    check = checker(sub)
+    control_step(sub, rng)
+    check.check(1)
+    dead = int(np.flatnonzero(sub.hardware.failed)[0])
+    sub.active[dead] = True
+    with pytest.raises(Violation, match="failed and active"):
+        check.check(2)
+    sub.active[dead] = False
+    free = int(np.flatnonzero((sub.occupant < 0) & ~sub.wall)[0])
+    sub.occupant[sub.cell[dead]], sub.occupant[free], sub.cell[dead] = -1, dead, free
+    with pytest.raises(Violation, match="failed for good"):
+        check.check(3)
