@@ -12,6 +12,7 @@
     physswarm sweep WORLD --grid KEY=V1,V2,... [--seeds 0-4] [--substrate lattice,physics]
                         [--controller NAME] [--steps N] [--set KEY=VALUE ...] --out FILE.csv
     physswarm worlds [--keys [--controller NAME]]
+    physswarm program PROGRAM.js WORLD [--seeds 1-5] [--set KEY=VALUE ...] --out FILE.csv
 
 Bad input exits with status 2 and one line naming the offending key or value, before anything
 is written; so does a file that cannot be read or written, naming its path. A run stopped by a
@@ -111,6 +112,16 @@ def build_parser() -> argparse.ArgumentParser:
     p_report = sub.add_parser("report", help="rebuild the validation report from a store")
     p_report.add_argument("store", type=Path, metavar="STORE")
     p_report.add_argument("--out", type=Path, required=True, help="report folder")
+
+    p_program = sub.add_parser("program", help="run the author's published program headless "
+                                               "(Node.js) on a world's case, over seeds")
+    p_program.add_argument("program", type=Path, metavar="PROGRAM.js",
+                           help="a copy of cell_robot2024Project4Final.js (not shipped here)")
+    p_program.add_argument("world")
+    p_program.add_argument("--seeds", default="1-5", help="seed range or list (default 1-5)")
+    p_program.add_argument("--set", dest="overrides", action="append", default=[],
+                           metavar="KEY=VALUE", help="override a world key the program has")
+    p_program.add_argument("--out", type=Path, required=True, help="CSV file, one row per run")
 
     p_worlds = sub.add_parser("worlds", help="list the bundled worlds")
     p_worlds.add_argument("--keys", action="store_true", help="list every world key instead")
@@ -268,6 +279,39 @@ def cmd_sweep(args) -> int:
                        overrides=_overrides(args), store=store, executor=executor)
     print(batch.table(rows, list(grid)))
     print(f"wrote {args.out} (runs in the store '{args.store}')")
+    return 0
+
+
+def cmd_program(args) -> int:
+    import csv
+
+    from physswarm import batch
+    from physswarm.twin.program import CASE_KEYS, ProgramError, run_program
+
+    seeds = batch.parse_seeds(args.seeds)
+    foreign = [k for k, _ in map(worlds.parse_override, args.overrides) if k not in CASE_KEYS]
+    if foreign:
+        raise UsageError(f"--set {foreign[0]}: the program has no such setting "
+                         f"(it has {', '.join(CASE_KEYS)})")
+    world = worlds.load(args.world, args.overrides)
+    if args.out.is_dir():
+        raise UsageError(f"--out '{args.out}' is a folder: give a CSV file")
+    fields = ["world", "seed", "steps_to_light", "program_goal_step", "shape_index_mean",
+              "steps_run", "active_final", "dormant_final"]
+    # one row written per finished run, so that an interrupted batch keeps what it made
+    with open(args.out, "w", newline="") as fh:
+        out = csv.DictWriter(fh, fields, extrasaction="ignore")
+        out.writeheader()
+        for seed in seeds:
+            try:
+                row = {"world": world.name, "seed": seed, **run_program(args.program, world, seed)}
+            except ProgramError as exc:
+                raise UsageError(f"program: {exc}") from None
+            out.writerow(row)
+            fh.flush()
+            print(f"seed {seed}: steps to light {row['steps_to_light']}, "
+                  f"mean shape index {row['shape_index_mean']:.3f}", flush=True)
+    print(f"wrote {args.out}")
     return 0
 
 
@@ -510,7 +554,7 @@ def main(argv: list[str] | None = None) -> int:
             args = build_parser().parse_args(argv)
             status = {"run": cmd_run, "sweep": cmd_sweep, "worlds": cmd_worlds, "plot": cmd_plot,
                       "panel": cmd_panel, "validate": cmd_validate,
-                      "report": cmd_report}[args.command](args)
+                      "report": cmd_report, "program": cmd_program}[args.command](args)
             sys.stdout.flush()  # here, not at exit, so that a closed pipe is reported
             return status
         except (worlds.WorldError, UsageError, StoreError, ClaimError) as exc:
