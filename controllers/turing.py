@@ -53,8 +53,23 @@ KEYS: dict[str, Key] = {
     # moves the program's guard (2-3 neighbours) allows, because neighbours on adjacent cells
     # always touch there (tests/test_lattice.py shows identical runs); between disks the
     # program's guard lets a module leave a spot that only it held together, and groups split.
-    "guard": Key(str, "every", "'program' or 'every'", one_of("program", "every"),
-                 "link-aware connectivity guard at every neighbour count, or only at 2-3 (program)"),
+    "guard": Key(str, "every", "'every', 'program' or 'program_scan'",
+                 one_of("every", "program", "program_scan"),
+                 "link-aware connectivity guard at every neighbour count, or only at 2-3 "
+                 "(program), or at 2-3 as the program's scan sees it: at 2 neighbours only faces "
+                 "+0,+1,+3,+4 from a random face, a move refused when the scan sees no allowed "
+                 "pattern (program_scan)"),
+    # The published program's own versions of three pieces of the rule (each alone, or all
+    # with the world key compat = "program"): what its cellMove4 does, read off its text.
+    "candidate": Key(str, "uniform", "'uniform' or 'program'", one_of("uniform", "program"),
+                     "target face: uniform among the candidates, or the program's scan (from a "
+                     "random face, faces +0,+1,+3,+0,+4,+3; at each occupied one a coin picks "
+                     "the face before or after it, kept if empty; the last kept wins)"),
+    "force_division": Key(str, "positive", "'positive' or 'program'",
+                          one_of("positive", "program"),
+                          "only modules with P > 0 compute a force (positive), or every module "
+                          "divides by its own P whatever its sign, P = -0 giving an infinite or "
+                          "undefined force (program)"),
     "dormancy": Key(str, "fixed", "'fixed' or 'random'", one_of("fixed", "random"),
                     "dormant when P < 0 (fixed) or P < t, t uniform in dormancy_range (random)"),
     "dormancy_range": Key(list, [-7, 1], "[lo, hi] integers, -1000 <= lo <= hi <= 1000",
@@ -78,6 +93,8 @@ class TuringParams:
     rounds: int = KEYS["rounds"].default
     exchange: str = KEYS["exchange"].default
     guard: str = KEYS["guard"].default
+    candidate: str = KEYS["candidate"].default
+    force_division: str = KEYS["force_division"].default
     dormancy: str = KEYS["dormancy"].default
     dormancy_range: tuple[int, int] = tuple(KEYS["dormancy_range"].default)
     shadow_transmission: float = KEYS["shadow_transmission"].default
@@ -137,9 +154,14 @@ def _first_reader_only(source: np.ndarray, nobody: int, scan_rank: np.ndarray) -
     return keep
 
 
-def potential(counts: np.ndarray, w: float) -> np.ndarray:
-    """P = (tokens of value 1..X/2) - w * (tokens of value 1..X): > 0 inside a spot."""
+def potential(counts: np.ndarray, w: float, negative_zero: bool = False) -> np.ndarray:
+    """P = (tokens of value 1..X/2) - w * (tokens of value 1..X): > 0 inside a spot.
+
+    With `negative_zero`, P is computed as the program does, -(w * all - half), which is the
+    same number except that a balanced count gives -0: its force divides by P."""
     half = counts.shape[1] // 2
+    if negative_zero:
+        return (w * counts.sum(axis=1) - counts[:, :half].sum(axis=1)) * -1.0
     return counts[:, :half].sum(axis=1) - w * counts.sum(axis=1)
 
 
@@ -173,9 +195,26 @@ def draw_uniform(rng: np.random.Generator, n: int) -> np.ndarray:
     return rng.random(n)
 
 
-def draw_move_noise(rng: np.random.Generator, n: int) -> np.ndarray:
-    """Per module: [uniform draw for the candidate, random-force draw u in {-1, 0, 1}]."""
-    return np.stack([rng.random(n), rng.integers(-1, 2, size=n).astype(float)], axis=1)
+def draw_move_noise(rng: np.random.Generator, n: int, params: TuringParams | None = None
+                    ) -> np.ndarray:
+    """Per module: [uniform draw for the candidate, random-force draw u in {-1, 0, 1}]; with
+    the program's scans (`SCAN_COLUMNS`), also their start faces and coins."""
+    noise = [rng.random(n), rng.integers(-1, 2, size=n).astype(float)]
+    if params is not None and (params.candidate == "program" or params.guard == "program_scan"):
+        noise += list(rng.integers(0, FACES, size=(2, n)).astype(float))
+        noise += list(rng.integers(0, 2, size=(FACES, n)).astype(float))
+    return np.stack(noise, axis=1)
+
+
+#: Columns of `draw_move_noise` used by the program's scans: candidate scan start, guard scan
+#: start, one coin per visit of the candidate scan.
+SCAN_COLUMNS = {"candidate_start": 2, "guard_start": 3, "coins": slice(4, 4 + FACES)}
+#: The faces the program's scans visit, by offset from their start face: its loop adds the
+#: loop counter to the face (kk = kk + kn), so it visits +0, +1, +3, +0, +4, +3.
+PROGRAM_SCAN = np.cumsum(np.arange(FACES)) % FACES
+#: With three neighbours the program's loop adds a counter left at 6 by its previous loop:
+#: faces in its own order, which starts at our face 5.
+PROGRAM_ORDER = (np.arange(FACES) - 1) % FACES
 
 
 def face_bits(faces: np.ndarray) -> np.ndarray:
@@ -247,13 +286,98 @@ def allowed_targets(view: FaceView, guard: str = "every") -> np.ndarray:
     return _guard_table(guard)[code]
 
 
+#: `program_guard` codes besides a face: stay, or choose among all the candidates.
+REFUSED, ANY_CANDIDATE = -2, -1
+
+
+def _tabulate_program_guard() -> np.ndarray:
+    """[occupied face bits, scan start]: what the program's 2-3 guard allows (`program_guard`).
+
+    Its scan at 2 neighbours visits PROGRAM_SCAN from the start face, at 3 every face in
+    PROGRAM_ORDER; at each visited face f it matches its patterns on f, f-1, f-2 (f-3), the
+    last match winning: two runs with one empty face between them make that face the only
+    target, one run allows any candidate; no match, no move. Other counts are not guarded.
+    """
+    table = np.full((64, FACES), ANY_CANDIDATE, dtype=np.int64)
+    for bits in range(64):
+        occ = [(bits >> k) & 1 for k in range(FACES)]
+        count = sum(occ)
+        if count not in (2, 3):
+            continue
+        for start in range(FACES):
+            visits = (start + PROGRAM_SCAN) % FACES if count == 2 else PROGRAM_ORDER
+            code = REFUSED
+            for f in visits:
+                at = [occ[(f - d) % FACES] for d in range(4)]
+                if count == 2:
+                    if at[0] and not at[1] and at[2]:
+                        code = (f - 1) % FACES
+                    if at[0] and at[1]:
+                        code = ANY_CANDIDATE
+                else:
+                    if at[0] and at[1] and not at[2] and at[3]:
+                        code = (f - 2) % FACES
+                    if at[0] and not at[1] and at[2] and at[3]:
+                        code = (f - 1) % FACES
+                    if at[0] and at[1] and at[2]:
+                        code = ANY_CANDIDATE
+            table[bits, start] = code
+    return table
+
+
+_PROGRAM_GUARD = _tabulate_program_guard()
+
+
+def program_guard(occ: np.ndarray, start: np.ndarray) -> np.ndarray:
+    """Per module: REFUSED, ANY_CANDIDATE or the only face allowed, by the program's guard
+    scan from face `start` (see `_tabulate_program_guard`)."""
+    return _PROGRAM_GUARD[face_bits(occ), start]
+
+
+def _program_candidate_scan(occ: np.ndarray, empty: np.ndarray, start: np.ndarray,
+                            coins: np.ndarray) -> np.ndarray:
+    """The program's candidate scan itself (see `program_candidate`)."""
+    rows = np.arange(occ.shape[0])
+    target = np.full(occ.shape[0], -1)
+    for visit, offset in enumerate(PROGRAM_SCAN):
+        f = (start + offset) % FACES
+        side = np.where(coins[:, visit] == 1, f - 1, f + 1) % FACES
+        kept = occ[rows, f] & empty[rows, side]
+        target = np.where(kept, side, target)
+    return target
+
+
+@lru_cache(maxsize=None)
+def _program_candidate_table() -> np.ndarray:
+    """`_program_candidate_scan` for every (occupied, empty, start, coins) pattern, indexed
+    [occupied bits | empty bits << 6, start, coin bits]: looked up, not scanned, per round."""
+    faces, start, coins = np.meshgrid(np.arange(1 << 12), np.arange(FACES), np.arange(1 << FACES),
+                                      indexing="ij")
+    faces, start, coins = faces.ravel(), start.ravel(), coins.ravel()
+    bits = (faces[:, None] >> np.arange(12)) & 1 == 1
+    coin = (coins[:, None] >> np.arange(FACES)) & 1
+    target = _program_candidate_scan(bits[:, :6], bits[:, 6:], start, coin)
+    return target.astype(np.int8).reshape(1 << 12, FACES, 1 << FACES)
+
+
+def program_candidate(occ: np.ndarray, empty: np.ndarray, start: np.ndarray, coins: np.ndarray
+                      ) -> np.ndarray:
+    """The program's target face (-1: none): it visits PROGRAM_SCAN from `start`; at each
+    occupied face f the visit's coin picks f - 1 (coin 1) or f + 1, kept if empty; the last
+    kept wins."""
+    coin_bits = (coins.astype(np.intp) << np.arange(FACES)).sum(axis=1)
+    faces = face_bits(occ) | face_bits(empty) << 6
+    return _program_candidate_table()[faces, start, coin_bits].astype(np.int64)
+
+
 def light_term(view: FaceView, target: np.ndarray, params: TuringParams) -> np.ndarray:
     """Light's contribution to the force towards face `target` (0 in a wall shadow / no light).
 
     v_max is the largest positive dot product of the light direction with the six faces, at
-    face f: a target on f or beside it gains v_max * l, any other loses v_max / l.
+    face f: a target on f or beside it gains v_max * l, any other loses v_max / l. The dot
+    products are the view's `light_dots` when the substrate gives them.
     """
-    dots = view.light_dir @ FACE_DIRECTIONS.T  # (n, 6)
+    dots = view.light_dir @ FACE_DIRECTIONS.T if view.light_dots is None else view.light_dots
     best = dots.argmax(axis=1)
     v_max = np.maximum(np.take_along_axis(dots, best[:, None], axis=1)[:, 0], 0.0)
     term = np.where(_ON_OR_BESIDE[(target - best) % FACES], v_max * params.l, -v_max / params.l)
@@ -269,13 +393,43 @@ def move_force(view: FaceView, own_potential: np.ndarray, neighbour_potential: n
 
     Potential term: sum over the faces k whose neighbour's potential P_k was heard of
     c(k - d) * (1 + p * (P_k - P_i) / P_i). Only meaningful where own_potential > 0 (others
-    never move).
+    never move), unless force_division = "program": then it is computed as the program does,
+    (P_k - P_i) / P_i * p, whatever P_i is.
     """
     weight = WEIGHT_TABLE[target]
-    safe_own = np.where(own_potential > 0, own_potential, 1.0)[:, None]
-    pull = weight * (1.0 + params.p * (neighbour_potential - safe_own) / safe_own)
-    attraction = np.where(heard, pull, 0.0).sum(axis=1)
-    return attraction + light_term(view, target, params) + params.r * random_u
+    if params.force_division == "program":
+        own = own_potential[:, None]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            pull = weight * (1.0 + (neighbour_potential - own) / own * params.p)
+    else:
+        safe_own = np.where(own_potential > 0, own_potential, 1.0)[:, None]
+        pull = weight * (1.0 + params.p * (neighbour_potential - safe_own) / safe_own)
+    with np.errstate(invalid="ignore"):
+        attraction = np.where(heard, pull, 0.0).sum(axis=1)
+        return attraction + light_term(view, target, params) + params.r * random_u
+
+
+def choose_target(view: FaceView, noise: np.ndarray, params: TuringParams) -> np.ndarray:
+    """The face each module of the view would move through (-1: none), by its guard and its
+    candidate rule."""
+    if params.guard == "program_scan":
+        rule = program_guard(view.occupied, noise[:, SCAN_COLUMNS["guard_start"]].astype(np.intp))
+        candidates = face_bits(view.empty & (view.occupied[:, PREVIOUS] | view.occupied[:, NEXT]))
+        gap = (1 << np.maximum(rule, 0)) & face_bits(view.empty)
+        allowed = np.where(rule == ANY_CANDIDATE, candidates, np.where(rule >= 0, gap, 0))
+        forced = rule >= 0
+    else:
+        allowed = allowed_targets(view, params.guard)
+        forced = np.zeros(len(view), dtype=bool)
+    if params.candidate == "program":
+        scanned = program_candidate(view.occupied, view.empty,
+                                    noise[:, SCAN_COLUMNS["candidate_start"]].astype(np.intp),
+                                    noise[:, SCAN_COLUMNS["coins"]])
+        chosen = np.where(forced, choose_face(allowed, noise[:, 0]), scanned)
+    else:
+        chosen = choose_face(allowed, noise[:, 0])
+    inside = (allowed >> np.maximum(chosen, 0)) & 1 == 1
+    return np.where((chosen >= 0) & inside, chosen, -1)
 
 
 def choose_moves(view: FaceView, channel: MessageChannel, potential_of: np.ndarray,
@@ -286,13 +440,13 @@ def choose_moves(view: FaceView, channel: MessageChannel, potential_of: np.ndarr
     `noise` is `draw_move_noise` for the view's rows.
     """
     own = potential_of[view.rows]
-    target = choose_face(allowed_targets(view, params.guard), noise[:, 0])
+    target = choose_target(view, noise, params)
     has_target = target >= 0
     neighbour_potential, heard = channel.read(view, potential_of)
     force = move_force(view, own, neighbour_potential, heard, np.maximum(target, 0),
                        noise[:, 1], params)
-    moves = has_target & (own > 0) & (force > 0)
-    return np.where(moves, target, -1)
+    may_move = has_target if params.force_division == "program" else has_target & (own > 0)
+    return np.where(may_move & (force > 0), target, -1)
 
 
 class TuringController:
@@ -301,6 +455,9 @@ class TuringController:
 
     name = "turing"
     KEYS = KEYS
+    #: The published program's versions of the rule, turned on by compat = "program".
+    PROGRAM_COMPAT = {"exchange": "program", "guard": "program_scan", "candidate": "program",
+                      "force_division": "program"}
 
     def __init__(self, params: dict):
         self.params = TuringParams.from_world(params)
@@ -309,12 +466,14 @@ class TuringController:
                    rng: np.random.Generator) -> np.ndarray:
         """Step 3: every module's potential (0 outside the view)."""
         counts = exchange_tokens(view, channel, n_modules, self.params, rng)
-        return potential(counts, self.params.w)
+        return potential(counts, self.params.w, self.params.force_division == "program")
 
     revives = staticmethod(revives)
     dormant_steps = staticmethod(dormant_steps)
     draw_uniform = staticmethod(draw_uniform)
-    draw_move_noise = staticmethod(draw_move_noise)
+
+    def draw_move_noise(self, rng: np.random.Generator, n: int) -> np.ndarray:
+        return draw_move_noise(rng, n, self.params)
 
     def moves(self, view: FaceView, channel: MessageChannel, potential_of: np.ndarray,
               noise: np.ndarray) -> np.ndarray:

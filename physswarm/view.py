@@ -43,6 +43,9 @@ class FaceView:
     light:     (n,) exposure code, LIGHT_NONE / LIGHT_SHADOWED / LIGHT_LIT.
     scan_rank: (n,) order in which the published program's sweep would visit these modules;
                used only by its token-exchange variant, which depends on that order.
+    light_dots: (n, 6) or None: the light direction's dot product with each face as the
+               module's own sensors give it, when a substrate models sensors that are not
+               exact (the program's lattice); None: computed from light_dir.
     """
 
     rows: np.ndarray
@@ -53,6 +56,7 @@ class FaceView:
     light_dir: np.ndarray
     light: np.ndarray
     scan_rank: np.ndarray
+    light_dots: np.ndarray | None = None
 
     @property
     def occupied(self) -> np.ndarray:
