@@ -10,6 +10,7 @@ exactly the result of acting one at a time in that order, with numpy doing a rou
 
 from __future__ import annotations
 
+import dataclasses
 from typing import Callable
 
 import numba
@@ -20,7 +21,7 @@ from physswarm.contract import MessageChannel, PerfectChannel, control_step
 from physswarm.hexgrid import HexGrid
 from physswarm.layout import start_cells
 from physswarm.snapshot import Scene, Snapshot
-from physswarm.view import LIGHT_LIT, LIGHT_NONE, LIGHT_SHADOWED, FaceView
+from physswarm.view import FACE_DIRECTIONS, LIGHT_LIT, LIGHT_NONE, LIGHT_SHADOWED, FaceView
 from physswarm.world import World
 
 _NEXT_FACE = (np.arange(6) + 1) % 6
@@ -29,9 +30,11 @@ REACH_RADIUS = 1.0 + 1e-6
 
 
 @numba.njit(cache=True)
-def settle(cells, rank, stays, within_two, blocking):
+def settle(cells, rank, stays, within_two, blocking, ahead):
     """Which waiting modules can act now: those with no earlier waiting module within two
     cells that moves or is itself unsettled. A scan in turn order, marking cells that block.
+    A settled mover that will act again later in the sweep (`ahead`: its target cell, else -1)
+    also blocks around its target, so that nobody after that turn acts before it.
 
     `blocking` is an all-False scratch grid and is left all-False.
     """
@@ -45,9 +48,35 @@ def settle(cells, rank, stays, within_two, blocking):
                 break
         settled[i] = not blocked
         blocking[cells[i]] = blocked or not stays[i]
+        if not blocked and ahead[i] >= 0:
+            blocking[ahead[i]] = True
     for i in range(n):
         blocking[cells[i]] = False
+        if ahead[i] >= 0:
+            blocking[ahead[i]] = False
     return settled
+
+
+def program_sweep_ranks(grid: HexGrid) -> np.ndarray:
+    """(4, size) the rank of every cell in the program's sweep at step number mod 4: columns
+    outer, rows inner; forwards in both at 0, backwards in both at 1, columns forwards and rows
+    backwards at 2, the reverse at 3."""
+    col, row = grid.col_row(np.arange(grid.size))
+    ranks = np.empty((4, grid.size), dtype=np.int64)
+    for phase, (col_back, row_back) in enumerate([(0, 0), (1, 1), (0, 1), (1, 0)]):
+        c = grid.width - 1 - col if col_back else col
+        r = grid.height - 1 - row if row_back else row
+        ranks[phase] = c * grid.height + r
+    return ranks
+
+
+def program_face_vectors(odd_row: np.ndarray) -> np.ndarray:
+    """(n, 6, 2) the face vectors the program dots with the light: the true ones, except that
+    its parity tests give the west face half length on even rows and the east face on odd."""
+    vectors = np.broadcast_to(FACE_DIRECTIONS, (odd_row.size, 6, 2)).copy()
+    vectors[~odd_row, 3, 0] = -0.5
+    vectors[odd_row, 0, 0] = 0.5
+    return vectors
 
 
 class LatticeSubstrate:
@@ -68,6 +97,18 @@ class LatticeSubstrate:
         self.occupant = np.full(grid.size, -1, dtype=np.int64)
         self.occupant[self.cell] = np.arange(n)
         self.potential = np.zeros(n)
+        p = world.params
+        self.program_sweep = p["sweep_order"] == "program"
+        self.revisit, self.revival_sweep = p["revisit"], p["revival"] == "sweep"
+        self.potential_on_cell = p["potential_on"] == "cell"
+        self.program_light = p["light_frame"] == "program"
+        self._program_light_table: tuple[np.ndarray, np.ndarray] | None = None
+        self._ranks = program_sweep_ranks(grid)
+        self.step_number = 0  # the program's `iterate`: its sweep direction is this mod 4
+        # the program's module number 1: its start cells are numbered by columns, then rows
+        col, row = grid.col_row(self.cell[:n_active])
+        first = int(np.lexsort((row, col))[0]) if n_active else -1
+        self.ignored_in_revival = first if p["revival_ignores_first"] else -1
         self.light_dir = np.zeros((n, 2))
         self.light_code = np.full(n, LIGHT_NONE, dtype=np.int8)
         self._blocking = np.zeros(grid.size, dtype=np.bool_)  # scratch for `settle`
@@ -101,8 +142,21 @@ class LatticeSubstrate:
             linked=active_there & active_there[:, _NEXT_FACE],
             light_dir=self.light_dir[rows],
             light=self.light_code[rows],
-            scan_rank=self.cell[rows],
+            scan_rank=self._sweep_rank()[self.cell[rows]] if self.program_sweep else self.cell[rows],
+            light_dots=self._program_light(rows)[1] if self.program_light and self.source is not None
+            else None,
         )
+
+    def _sweep_rank(self) -> np.ndarray:
+        """(size,) each cell's rank in this step's program sweep."""
+        return self._ranks[self.step_number % 4]
+
+    def _turns(self, modules: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+        """When each of `modules` acts: its cell's rank in the program's sweep, or a fresh
+        random order."""
+        if self.program_sweep:
+            return self._sweep_rank()[self.cell[modules]]
+        return rng.permutation(modules.size)
 
     def sense_light(self) -> None:
         rows = np.flatnonzero(self.active)
@@ -111,16 +165,36 @@ class LatticeSubstrate:
         if self.source is None or rows.size == 0:
             return
         centres = self.grid.centres(self.cell)
-        self.light_dir[rows] = light.directions(self.source, centres[rows])
+        if self.program_light:
+            self.light_dir[rows] = self._program_light(rows)[0]
+        else:
+            self.light_dir[rows] = light.directions(self.source, centres[rows])
         in_module_shadow = light.shadowed_by_points(self.source, centres[rows], centres, 0.5,
                                                     exclude=rows)
         self.light_code[rows] = np.where(
             self._wall_shadow[self.cell[rows]], LIGHT_NONE,
             np.where(in_module_shadow, LIGHT_SHADOWED, LIGHT_LIT))
 
+    def _program_light(self, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The program's light at the cells the modules `rows` stand on now (it reads it from
+        the cell at every visit): the direction to the source in cell-index coordinates, and
+        its dot products with the program's face vectors (`program_face_vectors`)."""
+        if self._program_light_table is None:
+            col, row = self.grid.col_row(np.arange(self.grid.size))
+            source_col, source_row = (v - 1 for v in self.world.light_source)
+            towards = np.stack([source_col - col, source_row - row], axis=1).astype(float)
+            length = np.linalg.norm(towards, axis=1, keepdims=True)
+            direction = np.divide(towards, length, out=np.zeros_like(towards), where=length > 0)
+            dots = np.einsum("nfk,nk->nf", program_face_vectors(row % 2 == 1), direction)
+            self._program_light_table = direction, dots
+        direction, dots = self._program_light_table
+        cells = self.cell[rows]
+        return direction[cells], dots[cells]
+
     # --- one time step ----------------------------------------------------------------------
 
     def step(self, rng: np.random.Generator) -> None:
+        self.step_number += 1
         control_step(self, rng)
 
     def walk_dormant(self, dormant: np.ndarray, rng: np.random.Generator) -> None:
@@ -128,28 +202,75 @@ class LatticeSubstrate:
             return
         ctl = self.controller
         picks = ctl.draw_uniform(rng, self.n_modules)
-        self._act_in_random_order(dormant, rng.permutation(dormant.size),
+        self._act_in_random_order(dormant, self._turns(dormant, rng),
                                   lambda rows: ctl.dormant_steps(self.view(rows), picks[rows]))
 
     def move(self, noise: np.ndarray, dormant: np.ndarray, rng: np.random.Generator) -> None:
         """Revival, then the moves: on the lattice a walk is over before anyone revives."""
         ctl = self.controller
+        exchanged = np.flatnonzero(self.active)
         if dormant.size:
-            revived = dormant[ctl.revives(self.view(dormant))]
-            self.active[revived] = True
+            self._revive(dormant, rng)
         active = np.flatnonzero(self.active)
+        potential_of = self._potential_reader(exchanged)
+        revisit = None
+        if self.revisit:
+            def revisit(movers):  # a new visit draws anew, as the program does
+                if movers.size:
+                    noise[movers] = ctl.draw_move_noise(rng, movers.size)
         self.moved = self._act_in_random_order(
-            active, rng.permutation(active.size),
-            lambda rows: ctl.moves(self.view(rows), self.channel, self.potential, noise[rows]))
+            active, self._turns(active, rng),
+            lambda rows: ctl.moves(self.view(rows), self.channel, potential_of(), noise[rows]),
+            revisit)
+        if self.potential_on_cell:
+            self.potential = np.where(self.active, potential_of(), 0.0)
+
+    def _potential_reader(self, exchanged: np.ndarray) -> Callable[[], np.ndarray]:
+        """What the modules' potentials are as the moves go on: each module's own, or (with
+        potential_on = "cell") the value left on the cell it now stands on, -0 on cells
+        that held no active module at the exchange."""
+        if not self.potential_on_cell:
+            return lambda: self.potential
+        on_cell = np.full(self.grid.size, -0.0)
+        on_cell[self.cell[exchanged]] = self.potential[exchanged]
+        return lambda: on_cell[self.cell]
+
+    def _revive(self, dormant: np.ndarray, rng: np.random.Generator) -> None:
+        """Revival of the dormant modules: all at once, or (revival = "sweep") in the program's
+        one in-place sweep, where a module revived earlier in it counts for the next."""
+        ctl = self.controller
+        if not self.revival_sweep:
+            self.active[dormant[ctl.revives(self._revival_view(dormant))]] = True
+            return
+        waiting, turn = dormant, self._turns(dormant, rng)
+        while waiting.size:
+            revives = ctl.revives(self._revival_view(waiting))
+            settled = settle(self.cell[waiting], turn, ~revives, self.grid.within_two,
+                             self._blocking, np.full(waiting.size, -1))
+            self.active[waiting[settled & revives]] = True
+            waiting, turn = waiting[~settled], turn[~settled]
+
+    def _revival_view(self, rows: np.ndarray) -> FaceView:
+        """The view revival is decided on: with revival_ignores_first, the program's module
+        number 1 is not seen as an active neighbour."""
+        view = self.view(rows)
+        if self.ignored_in_revival < 0:
+            return view
+        hidden = view.neighbour == self.ignored_in_revival
+        return dataclasses.replace(view, neighbour=np.where(hidden, -1, view.neighbour),
+                                   blocked=view.blocked | hidden)
 
     def fall_dormant(self, sleepers: np.ndarray) -> None:
         """Nothing holds a lattice module but its cell."""
 
     def _act_in_random_order(self, modules: np.ndarray, order: np.ndarray,
-                             decide: Callable[[np.ndarray], np.ndarray]) -> int:
+                             decide: Callable[[np.ndarray], np.ndarray],
+                             revisit: Callable[[np.ndarray], None] | None = None) -> int:
         """Let `modules` act one at a time, `modules[i]` at turn `order[i]`; returns how many moved.
 
-        `order` is a permutation of 0..n-1. `decide(rows)` returns
+        `order` holds distinct turns (a permutation, or sweep ranks). With `revisit` (program
+        sweep only), a module that moves to a cell later in the sweep acts again at that
+        cell's turn, `revisit(movers)` being told first. `decide(rows)` returns
         the face each of `rows` moves through (-1: stays), judged on the configuration as it is.
         Each round decides all waiting modules at once and settles every module whose earlier
         waiting modules within two cells all stay and are settled: its decision is then the one
@@ -160,15 +281,26 @@ class LatticeSubstrate:
         while waiting.size:
             faces = decide(waiting)
             stays = faces < 0
-            settled = settle(self.cell[waiting], turn, stays, self.grid.within_two, self._blocking)
+            targets = self.grid.neighbours[self.cell[waiting], np.maximum(faces, 0)]
+            ahead = np.full(waiting.size, -1)
+            if revisit is not None:
+                ahead = np.where(~stays & (self._sweep_rank()[targets] > turn), targets, -1)
+            settled = settle(self.cell[waiting], turn, stays, self.grid.within_two,
+                             self._blocking, ahead)
             go = settled & ~stays
             movers = waiting[go]
-            target = self.grid.neighbours[self.cell[movers], faces[go]]
+            target = targets[go]
             self.occupant[self.cell[movers]] = -1
             self.occupant[target] = movers
             self.cell[movers] = target
             moved += movers.size
-            waiting, turn = waiting[~settled], turn[~settled]
+            again = np.zeros(0, dtype=np.int64)
+            if revisit is not None and movers.size:
+                ahead = self._sweep_rank()[target] > turn[go]
+                again = movers[ahead]
+                revisit(again)
+            waiting = np.concatenate([waiting[~settled], again])
+            turn = np.concatenate([turn[~settled], self._sweep_rank()[self.cell[again]]])
         return moved
 
     # --- what the outside world sees ---------------------------------------------------------

@@ -42,6 +42,11 @@ def make_substrate(name: str, world: World, rng: np.random.Generator) -> Substra
         return LatticeSubstrate(world, controller, rng)
     if name == "physics":
         from physswarm.physics import PhysicsSubstrate
+        from physswarm.world import WorldError, lattice_only_keys_set
+
+        if refused := lattice_only_keys_set(world):
+            raise WorldError(f"world key '{refused[0]}' = {world.params[refused[0]]!r} has no "
+                             f"meaning on the physics substrate (a lattice-only program behaviour)")
 
         return PhysicsSubstrate(world, controller, rng)
     raise ValueError(f"unknown substrate '{name}': choose one of {', '.join(SUBSTRATES)}")

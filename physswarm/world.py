@@ -19,7 +19,7 @@ from typing import Any, Callable, Collection
 import numpy as np
 
 from physswarm import registry, stability
-from physswarm.keys import Key, any_value
+from physswarm.keys import Key, any_value, one_of
 
 SQRT3_2 = np.sqrt(3.0) / 2.0
 
@@ -97,12 +97,51 @@ SIMULATOR_KEYS: dict[str, Key] = {
     "touch_distance": Key((int, float), 1.05, "1 <= value <= latch_distance",
                           lambda v: 1 <= v <= 1.5,
                           "centre distance within which a module is seen on a face"),
+    # lattice substrate: the published program's array-order and sweep-history behaviours
+    # (each alone, or all with compat = "program"); the physics substrate refuses them
+    "compat": Key(str, "none", "'none' or 'program'", one_of("none", "program"),
+                  "program: every behaviour of the published program below and in the "
+                  "controller's keys, each unless set on its own (lattice only)"),
+    "sweep_order": Key(str, "random", "'random' or 'program'", one_of("random", "program"),
+                       "modules act one at a time in a fresh random order, or in the program's "
+                       "raster sweep: by columns then rows, its four directions by step number "
+                       "mod 4 (also the exchange's first-reader order)"),
+    "revisit": Key(bool, False, "true or false", any_value,
+                   "a module that moves ahead of the sweep acts again when the sweep reaches "
+                   "its new cell, as in the program's in-place sweep"),
+    "revival": Key(str, "simultaneous", "'simultaneous' or 'sweep'",
+                   one_of("simultaneous", "sweep"),
+                   "dormant modules revive all at once, or in one in-place sweep in which a "
+                   "module revived earlier revives the next (program)"),
+    "revival_ignores_first": Key(bool, False, "true or false", any_value,
+                                 "module number 1 of the program (the first start cell by "
+                                 "columns) does not count as an active neighbour in revival"),
+    "potential_on": Key(str, "module", "'module' or 'cell'", one_of("module", "cell"),
+                        "a module's potential goes with it, or stays on the cell it was "
+                        "computed on (program): a mover reads, and falls dormant by, its new "
+                        "cell's value; cells empty at the exchange hold -0"),
+    "light_frame": Key(str, "plane", "'plane' or 'program'", one_of("plane", "program"),
+                       "light direction in the plane, or in cell-index coordinates with the "
+                       "program's face vectors (its west face half length on even rows, its "
+                       "east face on odd rows)"),
     # run
     # every step keeps its metrics row in memory (~1 KB): a million is a few hundred MB
     "steps": Key(int, 10000, "integer 1..1000000", lambda v: 1 <= v <= 1_000_000,
                  "control steps to run at most"),
     "stop_at_light": Key(bool, True, "true or false", any_value, "stop when the light is reached"),
 }
+
+
+#: The lattice behaviours `compat = "program"` turns on (the controller's are its
+#: ``PROGRAM_COMPAT``); none of them has a meaning on disks.
+PROGRAM_COMPAT = {"sweep_order": "program", "revisit": True, "revival": "sweep",
+                  "revival_ignores_first": True, "potential_on": "cell", "light_frame": "program"}
+LATTICE_ONLY = ("compat", *PROGRAM_COMPAT)
+
+
+def lattice_only_keys_set(world: "World") -> list[str]:
+    """The lattice-only keys `world` sets away from their defaults (refused by the physics)."""
+    return [key for key in LATTICE_ONLY if world.params[key] != SIMULATOR_KEYS[key].default]
 
 
 def schema(controller: str = registry.DEFAULT_CONTROLLER) -> dict[str, Key]:
@@ -260,6 +299,10 @@ def validate(raw: dict, name: str = "world", overridden: Collection[str] = ()) -
         if key not in keys and key not in others:
             raise WorldError(f"unknown world key '{key}' (see 'physswarm worlds --keys')")
     params = {key: spec.default for key, spec in keys.items()}
+    if raw.get("compat") == "program":  # the preset: every behaviour not set on its own
+        preset = {**PROGRAM_COMPAT, **getattr(registry.controller_class(controller),
+                                               "PROGRAM_COMPAT", {})}
+        raw = {**{k: v for k, v in preset.items() if k in keys}, **raw}
     for key, value in raw.items():
         spec = keys.get(key) or others[key]
         if not _type_ok(value, spec.kind):
