@@ -21,7 +21,7 @@ from physswarm.contract import MessageChannel, PerfectChannel, control_step
 from physswarm.hexgrid import HexGrid
 from physswarm.layout import start_cells
 from physswarm.snapshot import Scene, Snapshot
-from physswarm.view import FACE_DIRECTIONS, LIGHT_LIT, LIGHT_NONE, LIGHT_SHADOWED, FaceView
+from physswarm.view import LIGHT_LIT, LIGHT_NONE, LIGHT_SHADOWED, FaceView
 from physswarm.world import World
 
 _NEXT_FACE = (np.arange(6) + 1) % 6
@@ -70,10 +70,15 @@ def program_sweep_ranks(grid: HexGrid) -> np.ndarray:
     return ranks
 
 
+#: The face vectors as the program writes them (sqrt(3)/2 as 0.866), in our face order.
+PROGRAM_FACES = np.array([[1.0, 0.0], [0.5, 0.866], [-0.5, 0.866], [-1.0, 0.0], [-0.5, -0.866],
+                          [0.5, -0.866]])
+
+
 def program_face_vectors(odd_row: np.ndarray) -> np.ndarray:
-    """(n, 6, 2) the face vectors the program dots with the light: the true ones, except that
-    its parity tests give the west face half length on even rows and the east face on odd."""
-    vectors = np.broadcast_to(FACE_DIRECTIONS, (odd_row.size, 6, 2)).copy()
+    """(n, 6, 2) the face vectors the program dots with the light: its own, except that its
+    parity tests give the west face half length on even rows and the east face on odd."""
+    vectors = np.broadcast_to(PROGRAM_FACES, (odd_row.size, 6, 2)).copy()
     vectors[~odd_row, 3, 0] = -0.5
     vectors[odd_row, 0, 0] = 0.5
     return vectors

@@ -5,7 +5,9 @@
 Times `LatticeSubstrate.step` alone (the model), then the same with the per-step metrics the
 runner records, and prints the figures beside the targets: 1.1 ms per step on the standard case
 (the published program needs ~34 ms per step in Node.js; 1.1 ms is 30x that), 10 ms per step
-on dense growth (q = 0.3, about 3000 modules). Best of K repeats, after a warm-up.
+on dense growth (q = 0.3, about 3000 modules), and 1.5 ms per step on the standard case with
+every behaviour of the published program on (compat = "program"). Best of K repeats, after a
+warm-up.
 """
 
 from __future__ import annotations
@@ -22,6 +24,7 @@ from physswarm.run import make_substrate
 CASES = [
     ("standard light case (89 modules)", "light", [], 1.1),
     ("dense growth (q = 0.3)", "growth", ["q=0.3"], 10.0),
+    ("standard, program preset", "light", ["compat=program"], 1.5),
 ]
 PUBLISHED_MS = 34.0
 

@@ -1,0 +1,286 @@
+"""The published program's behaviours (compat = "program" and its keys), each on a tiny case
+checked by hand against the program's text, the preset, the physics substrate's refusal, and
+byte-identity with the clean rules when every key is off."""
+
+import hashlib
+
+import numpy as np
+import pytest
+
+from controllers import turing
+from physswarm import metrics
+from physswarm import world as worlds
+from physswarm.hexgrid import HexGrid
+from physswarm.lattice import program_face_vectors, program_sweep_ranks
+from physswarm.run import make_substrate, metrics_csv, run
+from physswarm.view import LIGHT_LIT, FaceView
+
+PROGRAM_KEYS = {"sweep_order": "program", "revisit": True, "revival": "sweep",
+                "revival_ignores_first": True, "potential_on": "cell", "light_frame": "program",
+                "exchange": "program", "guard": "program_scan", "candidate": "program",
+                "force_division": "program"}
+
+
+def substrate(seed=0, **params):
+    return make_substrate("lattice", worlds.validate(params), np.random.default_rng(seed))
+
+
+def occ_of(*faces):
+    occ = np.zeros((1, 6), dtype=bool)
+    occ[0, list(faces)] = True
+    return occ
+
+
+# --- the program's guard scan and candidate scan (controller options) ---------------------
+
+
+def guard_codes(*faces):
+    return [int(turing.program_guard(occ_of(*faces), np.array([s]))[0]) for s in range(6)]
+
+
+def test_guard_scan_at_two_neighbours_sees_only_some_faces():
+    # Neighbours on faces 0 and 2: the gap (face 1) is the only target, but the scan matches it
+    # only when it visits face 2, i.e. from starts 2, 1, 5, 4 (it visits +0, +1, +3, +4).
+    assert guard_codes(0, 2) == [turing.REFUSED, 1, 1, turing.REFUSED, 1, 1]
+    # Adjacent neighbours 0, 1: any candidate, when the scan visits face 1 (starts 1, 0, 4, 3).
+    A, R = turing.ANY_CANDIDATE, turing.REFUSED
+    assert guard_codes(0, 1) == [A, A, R, A, A, R]
+    assert guard_codes(0, 3) == [R] * 6  # opposite neighbours never move
+
+
+def test_guard_scan_at_three_neighbours_sees_every_face():
+    assert guard_codes(0, 1, 2) == [turing.ANY_CANDIDATE] * 6
+    assert guard_codes(0, 1, 3) == [2] * 6  # runs {0, 1} and {3}: the gap between them
+    assert guard_codes(0, 2, 4) == [turing.REFUSED] * 6
+    assert guard_codes(0) == [turing.ANY_CANDIDATE] * 6  # other counts are not guarded
+
+
+def test_candidate_scan_keeps_the_last_side_found():
+    # One neighbour, on face 0, all else empty; the scan from face 0 visits 0, 1, 3, 0, 4, 3:
+    # face 0 is occupied at visits 0 and 3, whose coins pick face 5 (coin 1) then face 1.
+    occ, empty = occ_of(0), ~occ_of(0)
+    coins = np.array([[1, 0, 0, 0, 0, 0]])
+    assert turing.program_candidate(occ, empty, np.array([0]), coins)[0] == 1
+    coins = np.array([[1, 0, 0, 1, 0, 0]])
+    assert turing.program_candidate(occ, empty, np.array([0]), coins)[0] == 5
+    # From face 2 the scan visits 2, 3, 5, 2, 0, 5: face 0 once, at visit 4.
+    coins = np.array([[0, 0, 0, 0, 1, 0]])
+    assert turing.program_candidate(occ, empty, np.array([2]), coins)[0] == 5
+    # a side that is not empty is not kept
+    blocked = empty.copy()
+    blocked[0, 5] = False
+    assert turing.program_candidate(occ, blocked, np.array([2]), coins)[0] == -1
+
+
+def test_candidate_table_is_the_scan():
+    rng = np.random.default_rng(1)
+    occ = rng.random((3000, 6)) < 0.5
+    empty = ~occ & (rng.random((3000, 6)) < 0.8)
+    start, coins = rng.integers(0, 6, 3000), rng.integers(0, 2, (3000, 6)).astype(float)
+    np.testing.assert_array_equal(turing.program_candidate(occ, empty, start, coins),
+                                  turing._program_candidate_scan(occ, empty, start, coins))
+
+
+def one_module_view(neighbours, light_dir=(0.0, 0.0)):
+    """A view of module 0 with active modules `neighbours` = {face: module}."""
+    nb = np.full((1, 6), -1)
+    for face, module in neighbours.items():
+        nb[0, face] = module
+    return FaceView(rows=np.array([0]), neighbour=nb, blocked=np.zeros((1, 6), bool),
+                    wall=np.zeros((1, 6), bool), linked=np.ones((1, 6), bool),
+                    light_dir=np.array([light_dir]), light=np.array([LIGHT_LIT]),
+                    scan_rank=np.array([0]))
+
+
+@pytest.mark.parametrize("face, expected", [(5, -np.inf), (1, -np.inf), (4, np.inf),
+                                            (2, np.inf), (3, np.inf)])
+def test_force_division_by_minus_zero(face, expected):
+    # P_i = -0 (the program's value on a cell empty at the exchange), one neighbour with P > 0
+    # on `face`, target face 0: (P_k + 0) / -0 is -inf; its weight's sign decides.
+    params = turing.TuringParams(force_division="program", r=0.0)
+    potential = np.array([-0.0, 2.0])
+    heard = np.zeros((1, 6), bool)
+    heard[0, face] = True
+    nbp = np.where(heard, 2.0, 0.0)
+    force = turing.move_force(one_module_view({face: 1}), potential[:1], nbp, heard,
+                              np.array([0]), np.zeros(1), params)
+    assert force[0] == expected
+    clean = turing.move_force(one_module_view({face: 1}), potential[:1], nbp, heard,
+                              np.array([0]), np.zeros(1), turing.TuringParams(r=0.0))
+    assert np.isfinite(clean[0])
+
+
+def test_potential_zero_is_negative_as_the_program_computes_it():
+    counts = np.zeros((1, 20))
+    counts[0, 0], counts[0, 15] = 1, 4  # half = 1, all = 5: 1 - 0.2 * 5 = 0
+    assert np.signbit(turing.potential(counts, 0.2, negative_zero=True)[0])
+    assert not np.signbit(turing.potential(counts, 0.2)[0])
+
+
+# --- the lattice's array-order behaviours -------------------------------------------------
+
+
+def test_sweep_ranks_are_the_programs_four_raster_orders():
+    ranks = program_sweep_ranks(HexGrid(4, 4))
+    grid = HexGrid(4, 4)
+    cell = grid.cell
+    assert ranks[0, cell(0, 1)] == 1 and ranks[0, cell(1, 0)] == 4  # columns outer, rows inner
+    assert ranks[1, cell(3, 3)] == 0 and ranks[1, cell(3, 2)] == 1  # both backwards
+    assert ranks[2, cell(0, 3)] == 0 and ranks[2, cell(1, 3)] == 4  # columns fwd, rows back
+    assert ranks[3, cell(3, 0)] == 0 and ranks[3, cell(2, 0)] == 4  # columns back, rows fwd
+    for phase in range(4):
+        assert sorted(ranks[phase]) == list(range(16))
+
+
+def test_program_face_vectors_shorten_one_side_face_by_row_parity():
+    vectors = program_face_vectors(np.array([False, True]))
+    np.testing.assert_allclose(vectors[0, 3], [-0.5, 0.0])  # even row: west face
+    np.testing.assert_allclose(vectors[0, 0], [1.0, 0.0])
+    np.testing.assert_allclose(vectors[1, 0], [0.5, 0.0])  # odd row: east face
+    np.testing.assert_allclose(vectors[1, 3], [-1.0, 0.0])
+
+
+def test_program_light_is_in_index_coordinates():
+    # A module 3 rows below and 4 columns east of the source: the index-space direction is
+    # (-4, -3) / 5, where the plane's is (-4 +/- 0.5, -3 sqrt(3)/2) normalised.
+    sub = substrate(R=0, start=[25, 54], light_source=[21, 51], light_frame="program")
+    sub.sense_light()
+    np.testing.assert_allclose(sub.light_dir[0], [-0.8, -0.6])
+    dots = sub.view(np.array([0])).light_dots[0]
+    # row 53 (0-based) is odd: its east face is (0.5, 0)
+    assert dots[0] == pytest.approx(-0.4) and dots[3] == pytest.approx(0.8)
+
+
+def test_revisit_lets_a_module_that_moves_ahead_act_again():
+    # Sweep at phase 0 runs by columns forward: a module moving east (face 0) lands on a cell
+    # later in the sweep, acts again, and so on until the wrap puts it on column 0.
+    for revisit, final_col in [(True, 0), (False, 3)]:
+        sub = substrate(R=0, start=[3, 5], width=10, height=10, light=False, wall=False,
+                        sweep_order="program", revisit=revisit)
+        sub.step_number = 4
+        moved = sub._act_in_random_order(
+            np.array([0]), sub._turns(np.array([0]), None), lambda rows: np.zeros(rows.size, int),
+            (lambda movers: None) if revisit else None)
+        assert sub.grid.col_row(sub.cell[0])[0] == final_col
+        assert moved == (8 if revisit else 1)
+
+
+def dormant_line(**keys):
+    """Active module on (3, 5); dormant modules on (4, 5) .. (7, 5) east of it, in a line."""
+    sub = substrate(R=0, start=[3, 5], width=10, height=10, light=False, **keys)
+    n = 5
+    sub.cell = np.array([sub.grid.cell(c, 4) for c in range(2, 7)])
+    sub.occupant[:] = -1
+    sub.occupant[sub.cell] = np.arange(n)
+    sub.active = np.arange(n) < 1
+    sub.potential, sub.light_dir = np.zeros(n), np.zeros((n, 2))
+    sub.light_code = np.zeros(n, dtype=np.int8)
+    sub.step_number = 4  # sweep by columns forward: the line is visited outwards
+    return sub
+
+
+def test_revival_sweep_revives_a_chain_in_one_step():
+    sub = dormant_line(revival="sweep", sweep_order="program")
+    sub._revive(np.arange(1, 5), np.random.default_rng(0))
+    assert sub.active.all()
+    sub = dormant_line()
+    sub._revive(np.arange(1, 5), np.random.default_rng(0))
+    assert sub.active.tolist() == [True, True, False, False, False]
+
+
+def test_revival_ignores_the_programs_first_module():
+    sub = dormant_line(revival_ignores_first=True)
+    assert sub.ignored_in_revival == 0
+    sub._revive(np.arange(1, 5), np.random.default_rng(0))
+    assert not sub.active[1:].any()
+
+
+def test_first_module_is_the_first_start_cell_by_columns():
+    sub = substrate(R=1, start=[10, 11], revival_ignores_first=True)
+    col, row = sub.grid.col_row(sub.cell[sub.ignored_in_revival])
+    assert (col + 1, row + 1) == (9, 11)  # the west cell: the smallest column
+
+
+def test_potential_stays_on_the_cell():
+    sub = dormant_line(potential_on="cell")
+    sub.potential[0] = 3.0
+    read = sub._potential_reader(np.array([0]))
+    assert read()[0] == 3.0 and np.signbit(read()[1])  # a cell empty at the exchange: -0
+    sub.cell[0], sub.cell[1] = sub.cell[1], sub.cell[0]  # swap: the values stay behind
+    assert read()[1] == 3.0 and np.signbit(read()[0])
+
+
+def test_exchange_first_reader_is_ranked_by_the_program_sweep():
+    sub = substrate(R=1, sweep_order="program")
+    sub.step_number = 1  # both backwards: the last cell comes first
+    view = sub.view(np.arange(sub.n_modules))
+    expected = program_sweep_ranks(sub.grid)[1][sub.cell]
+    np.testing.assert_array_equal(view.scan_rank, expected)
+
+
+# --- the preset, the physics substrate, byte-identity -------------------------------------
+
+
+def test_compat_turns_every_behaviour_on_unless_set_alone():
+    world = worlds.load("light", ["compat=program"])
+    assert {k: world.params[k] for k in PROGRAM_KEYS} == PROGRAM_KEYS
+    world = worlds.load("light", ["compat=program", "revisit=false", 'candidate="uniform"'])
+    assert world.params["revisit"] is False and world.params["candidate"] == "uniform"
+    assert world.params["sweep_order"] == "program"
+
+
+@pytest.mark.parametrize("override", ["compat=program", "revisit=true", 'light_frame="program"',
+                                      'potential_on="cell"', 'sweep_order="program"'])
+def test_physics_refuses_lattice_only_program_behaviours(override):
+    world = worlds.load("light", [override])
+    key = override.split("=")[0]
+    with pytest.raises(worlds.WorldError, match=f"world key '{key}' .*physics"):
+        make_substrate("physics", world, np.random.default_rng(0))
+
+
+# sha256 of metrics.csv from main before these keys existed (seed 3), so that every key off
+# is shown to give the same bytes, not merely similar figures.
+MAIN_METRICS = {
+    ("light", 100): "a28dfba33cce5037e8f162f7bfd4f7d4445f5ac21918a6e2b3d9bc9f11d9008d",
+    ("growth", 60): "a48eb32977d4e08262417f8c5ee8588cc2909b0c345b7fd3849a87c92bce4db1",
+}
+
+
+@pytest.mark.parametrize("name, steps", list(MAIN_METRICS))
+def test_every_key_off_gives_mains_bytes(name, steps):
+    result = run(worlds.load(name, [f"steps={steps}"]), substrate="lattice", seed=3,
+                 progress=False)
+    digest = hashlib.sha256(metrics_csv(result.rows).encode()).hexdigest()
+    assert digest == MAIN_METRICS[name, steps]
+
+
+# --- the preset against the program's own figures (statistical regression) ----------------
+# Program side (physswarm program, seeds 1-5): p = 0 reaches the light in 522, 515, 489, 473,
+# 489 steps, mean shape index 2.34, 2.29, 2.22, 2.27, 2.38; the standard case in 1607-1879
+# steps (median 1750), i.e. 59 cells in ~1750 steps. The clean rules take 262 and 1064 steps.
+
+
+def test_preset_p0_reaches_the_light_like_the_program():
+    runs = [run(worlds.load("light", ["compat=program", "p=0", "steps=1500"]),
+                substrate="lattice", seed=seed, progress=False).summary for seed in (1, 2, 3)]
+    steps = np.median([r["steps_to_light"] for r in runs])
+    shape = np.median([r["shape_index_mean"] for r in runs])
+    assert 489 * 0.9 <= steps <= 489 * 1.1  # the program's median, within 10%
+    assert abs(shape - 2.29) <= 0.06
+
+
+def test_preset_standard_case_moves_at_the_programs_pace():
+    # 600 steps of the standard case: the program covers 59 cells in ~1750 steps (~20 cells
+    # by step 600), the clean rules ~33; its shape index stays near 1.1-1.3.
+    travelled, shapes = [], []
+    world = worlds.load("light", ["compat=program"])
+    for seed in (1, 2, 3):
+        rng = np.random.default_rng(seed)
+        sub = make_substrate("lattice", world, rng)
+        start = sub.grid.centres(sub.cell[sub.active]).mean(axis=0)[0]
+        for _ in range(600):
+            sub.step(rng)
+            shapes.append(metrics.shape(sub.grid.centres(sub.cell[sub.active]))[0])
+        travelled.append(start - sub.grid.centres(sub.cell[sub.active]).mean(axis=0)[0])
+    assert 15 <= np.mean(travelled) <= 26
+    assert 1.0 <= np.mean(shapes) <= 1.35
