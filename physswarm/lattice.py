@@ -27,6 +27,8 @@ from physswarm.world import World
 _NEXT_FACE = (np.arange(6) + 1) % 6
 #: A module this close to the light source's centre is on its cell or one of the six around it.
 REACH_RADIUS = 1.0 + 1e-6
+#: Sets of move draws a step holds for modules visited again in the program's sweep.
+REVISIT_DRAWS = 4
 
 
 @numba.njit(cache=True)
@@ -218,17 +220,30 @@ class LatticeSubstrate:
             self._revive(dormant, rng)
         active = np.flatnonzero(self.active)
         potential_of = self._potential_reader(exchanged)
-        revisit = None
-        if self.revisit:
-            def revisit(movers):  # a new visit draws anew, as the program does
-                if movers.size:
-                    noise[movers] = ctl.draw_move_noise(rng, movers.size)
+        revisit = self._revisit_noise(noise, rng) if self.revisit else None
         self.moved = self._act_in_random_order(
             active, self._turns(active, rng),
             lambda rows: ctl.moves(self.view(rows), self.channel, potential_of(), noise[rows]),
             revisit)
         if self.potential_on_cell:
             self.potential = np.where(self.active, potential_of(), 0.0)
+
+    def _revisit_noise(self, noise: np.ndarray, rng: np.random.Generator
+                       ) -> Callable[[np.ndarray], None]:
+        """What a module's next visit in the sweep decides with: new draws, as the program
+        draws anew at every visit. Drawn up front (REVISIT_DRAWS sets, reused after as many
+        visits) so that they do not depend on how the visits are batched into rounds."""
+        ctl = self.controller
+        sets = [noise.copy()] + [ctl.draw_move_noise(rng, self.n_modules)
+                                 for _ in range(REVISIT_DRAWS - 1)]
+        visits = np.zeros(self.n_modules, dtype=np.int64)
+
+        def revisit(movers: np.ndarray) -> None:
+            visits[movers] += 1
+            for k in np.unique(visits[movers] % REVISIT_DRAWS):
+                these = movers[visits[movers] % REVISIT_DRAWS == k]
+                noise[these] = sets[k][these]
+        return revisit
 
     def _potential_reader(self, exchanged: np.ndarray) -> Callable[[], np.ndarray]:
         """What the modules' potentials are as the moves go on: each module's own, or (with

@@ -1,5 +1,7 @@
 """The hex-lattice substrate: start, walls, light, and the asynchronous movement rule."""
 
+import heapq
+
 import numpy as np
 import pytest
 
@@ -60,22 +62,30 @@ def test_module_shadows_and_wall_shadows():
 class SequentialLattice(LatticeSubstrate):
     """The rule as written: one module at a time, each deciding on the current configuration."""
 
-    def _act_in_random_order(self, modules, order, decide):
+    def _act_in_random_order(self, modules, order, decide, revisit=None):
         moved = 0
-        for i in np.argsort(order):
-            row = modules[i : i + 1]
+        queue = [(turn, module) for turn, module in zip(order, modules)]
+        heapq.heapify(queue)
+        while queue:
+            turn, module = heapq.heappop(queue)
+            row = np.array([module])
             face = decide(row)[0]
             if face >= 0:
-                target = self.grid.neighbours[self.cell[row[0]], face]
+                target = self.grid.neighbours[self.cell[module], face]
                 assert self.occupant[target] == -1 and not self.wall[target]
-                self.occupant[self.cell[row[0]]] = -1
-                self.occupant[target] = row[0]
-                self.cell[row[0]] = target
+                self.occupant[self.cell[module]] = -1
+                self.occupant[target] = module
+                self.cell[module] = target
                 moved += 1
+                if revisit is not None and self._sweep_rank()[target] > turn:
+                    revisit(row)
+                    heapq.heappush(queue, (self._sweep_rank()[target], module))
         return moved
 
 
-@pytest.mark.parametrize("params", [dict(), dict(q=0.2, light=False, R=4), dict(wall=True, r=3)])
+@pytest.mark.parametrize("params", [dict(), dict(q=0.2, light=False, R=4), dict(wall=True, r=3),
+                                    dict(compat="program"),
+                                    dict(compat="program", q=0.2, light=False, R=4)])
 def test_rounds_give_exactly_the_one_at_a_time_result(params):
     world = worlds.validate(params)
     fast = make_substrate("lattice", world, np.random.default_rng(7))
