@@ -286,7 +286,7 @@ def cmd_program(args) -> int:
     import csv
 
     from physswarm import batch
-    from physswarm.twin.program import CASE_KEYS, ProgramError, run_program
+    from physswarm.twin.program import CASE_KEYS, FIXED_BY_PROGRAM, ProgramError, run_program
 
     seeds = batch.parse_seeds(args.seeds)
     foreign = [k for k, _ in map(worlds.parse_override, args.overrides) if k not in CASE_KEYS]
@@ -294,6 +294,11 @@ def cmd_program(args) -> int:
         raise UsageError(f"--set {foreign[0]}: the program has no such setting "
                          f"(it has {', '.join(CASE_KEYS)})")
     world = worlds.load(args.world, args.overrides)
+    fixed = [k for k in FIXED_BY_PROGRAM
+             if world.params[k] != worlds.schema(world.controller)[k].default]
+    if fixed:
+        raise UsageError(f"world key '{fixed[0]}' = {world.params[fixed[0]]!r}: the program "
+                         f"has it fixed at its default")
     if args.out.is_dir():
         raise UsageError(f"--out '{args.out}' is a folder: give a CSV file")
     fields = ["world", "seed", "steps_to_light", "program_goal_step", "shape_index_mean",

@@ -284,3 +284,50 @@ def test_preset_standard_case_moves_at_the_programs_pace():
         travelled.append(start - sub.grid.centres(sub.cell[sub.active]).mean(axis=0)[0])
     assert 15 <= np.mean(travelled) <= 26
     assert 1.0 <= np.mean(shapes) <= 1.35
+
+
+# --- the headless harness, on a stand-in with the program's marked lines -------------------
+
+STAND_IN = """
+var iterate = 0, goal = 0, goalstep = 0, shapedata = [], potenoff, lightforce, randomforce;
+var light, lightSource, meshNum = 100, cells = [], cells_tokn = [], cells_tokn_next = [];
+var radius = 0, start = [];
+window.onload = function () {};
+function randomCells() {
+  var xxx =80; var yyy =50; var rr = 1;
+  if (rr<=5.0) { radius = 1; }
+  start = [xxx, yyy];
+  if (((Math.random()*10)<=0.0)) {}
+}
+function copy() { for(n=1;n<=20;n++){ cells_tokn[x][y][n]=cells_tokn_next[x][y][n]; } }
+function countPotentialSum(k) { return k == 2 ? 7 : 0; }
+function nextGeneration() {
+  iterate = iterate + 1;
+  shapedata[iterate] = potenoff + Math.random() + start[0] / 1000;
+  if (iterate == 4) { goal = 1; goalstep = iterate; }
+}
+"""
+
+
+def test_harness_sets_the_case_seeds_and_counts_as_we_do(tmp_path):
+    from physswarm.twin.program import run_program
+
+    program = tmp_path / "stand_in.js"
+    program.write_text(STAND_IN)
+    world = worlds.load("light", ["p=3", "start=[70, 50]"])
+    one, again = (run_program(program, world, seed=5) for _ in range(2))
+    other = run_program(program, world, seed=6)
+    assert one["program_goal_step"] == 4 and one["steps_to_light"] == 3
+    assert one == again and one["shape_index_mean"] != other["shape_index_mean"]
+    # shape: (p + u + 0.07) / compact distance of 7 modules, u the seeded uniform draws
+    assert 3.07 / metrics.compact_mean_distance(7) < one["shape_index_mean"]
+    assert one["shape_index_mean"] < 4.07 / metrics.compact_mean_distance(7)
+
+
+def test_harness_refuses_a_program_without_the_marked_lines(tmp_path):
+    from physswarm.twin.program import ProgramError, run_program
+
+    program = tmp_path / "other.js"
+    program.write_text(STAND_IN.replace("var xxx =80;", "var xxx = 81;"))
+    with pytest.raises(ProgramError, match="start x"):
+        run_program(program, worlds.load("light"), seed=1)

@@ -24,10 +24,11 @@ from physswarm.metrics import compact_mean_distance
 from physswarm.world import World
 
 DRIVER = Path(__file__).with_name("driver.js")
-#: The world keys the program has a line for; any other key set away from its default is
-#: refused, since the program would silently ignore it.
+#: The world keys the program has a line for; `physswarm program` refuses any other.
 CASE_KEYS = ("R", "start", "q", "p", "l", "r", "light", "light_source", "wall", "wall_x",
              "wall_gap", "wall_gap_centre", "steps", "stop_at_light")
+#: World keys the program has fixed at our defaults (its 100 x 100 lattice, its token rule).
+FIXED_BY_PROGRAM = ("width", "height", "w", "X", "rounds")
 
 
 class ProgramError(RuntimeError):
