@@ -270,8 +270,9 @@ def test_preset_p0_reaches_the_light_like_the_program():
 
 
 def test_preset_standard_case_moves_at_the_programs_pace():
-    # 600 steps of the standard case: the program covers 59 cells in ~1750 steps (~20 cells
-    # by step 600), the clean rules ~33; its shape index stays near 1.1-1.3.
+    # 600 steps of the standard case, seeds 1-3: the program's group moves 15.5, 15.7 and 16.0
+    # cells west (physswarm program, the driver's centroid), the clean rules' 31.6, 29.5, 29.5,
+    # the preset's 14.3, 14.1, 15.4.
     travelled, shapes = [], []
     world = worlds.load("light", ["compat=program"])
     for seed in (1, 2, 3):
@@ -282,7 +283,7 @@ def test_preset_standard_case_moves_at_the_programs_pace():
             sub.step(rng)
             shapes.append(metrics.shape(sub.grid.centres(sub.cell[sub.active]))[0])
         travelled.append(start - sub.grid.centres(sub.cell[sub.active]).mean(axis=0)[0])
-    assert 15 <= np.mean(travelled) <= 26
+    assert abs(np.mean(travelled) - 15.7) <= 0.15 * 15.7
     assert 1.0 <= np.mean(shapes) <= 1.35
 
 

@@ -106,10 +106,16 @@ if (config.wall) {
       if ((wy < ${first}) || (wy > ${last})) cells[wx][wy][4] = 1;`);
 }
 
-const active = [], dormant = [], shapeRaw = [];
 const count = vm.runInThisContext("(function (k) { return countPotentialSum(k); })");
 const stepOnce = vm.runInThisContext("(function () { nextGeneration(); return [goal, goalstep, iterate]; })");
 const shapeOf = vm.runInThisContext("(function (t) { return shapedata[t]; })");
+// the active modules' mean x, in the plane coordinates CalShape uses (cells_x / cellSize)
+const centroidX = vm.runInThisContext(`(function () {
+  let n = 0, sum = 0;
+  for (let i = 1; i <= meshNum; i++) for (let j = 1; j <= meshNum; j++)
+    if (cells[i][j][2] > 0) { n++; sum += cells_x[i][j] / cellSize; }
+  return n ? sum / n : null; })`);
+const active = [], dormant = [], shapeRaw = [], centroid = [centroidX()];
 let goalStep = null;
 for (let t = 1; t <= config.steps; t++) {
   const [goal, step] = stepOnce();
@@ -117,6 +123,7 @@ for (let t = 1; t <= config.steps; t++) {
   dormant.push(count(1));
   const raw = shapeOf(t);
   shapeRaw.push(Number.isFinite(raw) ? raw : null);
+  centroid.push(centroidX());
   if (goal === 1) { goalStep = step; if (config.stop_at_light) break; }
 }
-process.stdout.write(JSON.stringify({ goal_step: goalStep, active, dormant, shape_raw: shapeRaw }) + "\n");
+process.stdout.write(JSON.stringify({ goal_step: goalStep, active, dormant, shape_raw: shapeRaw, centroid_x: centroid }) + "\n");

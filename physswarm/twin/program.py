@@ -44,7 +44,8 @@ def case_config(world: World, seed: int) -> dict:
 
 def run_program(program: Path, world: World, seed: int, node: str | None = None) -> dict:
     """One run of the program: its summary, in the same terms as `physswarm.metrics.summary`,
-    plus the per-step active counts (``active``) and the program's own goal step."""
+    plus the per-step active counts (``active``), the active modules' mean x from step 0
+    (``centroid_x``) and the program's own goal step."""
     node = node or shutil.which("node")
     if node is None:
         raise ProgramError("Node.js ('node') is not on the PATH")
@@ -59,8 +60,11 @@ def run_program(program: Path, world: World, seed: int, node: str | None = None)
     finally:
         Path(config_path).unlink(missing_ok=True)
     if done.returncode != 0:
-        raise ProgramError(done.stderr.strip().splitlines()[-1] if done.stderr.strip()
-                           else f"driver exited with status {done.returncode}")
+        lines = done.stderr.strip().splitlines()
+        # the driver's own one-line message, else the JavaScript error, else the status
+        ours = [line for line in lines if line.startswith("program driver:")]
+        errors = [line for line in lines if "Error" in line]
+        raise ProgramError((ours or errors or [f"driver exited with status {done.returncode}"])[0])
     return summarise(json.loads(done.stdout))
 
 
@@ -76,4 +80,5 @@ def summarise(report: dict) -> dict:
     return {"steps_to_light": steps_to_light, "program_goal_step": goal,
             "shape_index_mean": float(np.mean(index)) if index else None,
             "steps_run": int(active.size), "active_final": int(active[-1]),
-            "dormant_final": int(report["dormant"][-1]), "active": active.tolist()}
+            "dormant_final": int(report["dormant"][-1]), "active": active.tolist(),
+            "centroid_x": report["centroid_x"]}
