@@ -86,6 +86,31 @@ def program_face_vectors(odd_row: np.ndarray) -> np.ndarray:
     return vectors
 
 
+def program_wall_shadow(grid: HexGrid, wall: np.ndarray, light_source) -> np.ndarray:
+    """(size,) the cells the program's castShadow darkens behind the wall: from the source,
+    one ray per wall cell, a column per step in index coordinates, shading each cell it passes
+    after it hits that cell exactly (its index arithmetic, floats and all: a ray whose rounding
+    misses its cell shades nothing, and the shade lands one cell down and right of the ray, on
+    its 0-based grid). The rays fan out, so far behind the wall most cells stay lit."""
+    shade = np.zeros(grid.size, dtype=bool)
+    lx, ly = light_source[0] - 1, light_source[1] - 1  # the program's 0-based lightSource
+    edge = min(grid.width, grid.height) - 1
+    for col, row in zip(*grid.col_row(np.flatnonzero(wall))):
+        ox, oy = int(col) + 1, int(row) + 1  # its 1-based cell loop
+        dx, dy = ox - lx, oy - ly
+        if dx == 0:
+            continue  # its step is NaN: the ray ends at once
+        step_x, step_y = dx / abs(dx), dy / abs(dx)
+        x, y, hit = float(lx), float(ly), False
+        while 0 <= np.floor(x) < edge and 0 <= np.floor(y) < edge:
+            x += step_x
+            y += step_y
+            hit = hit or (np.floor(x) == ox and np.floor(y) == oy)
+            if hit and 0 <= x < edge and 0 <= y < edge:
+                shade[grid.cell(int(np.floor(x)), int(np.floor(y)))] = True
+    return shade
+
+
 class LatticeSubstrate:
     """Cells, walls and modules of one lattice world; `step` runs one time step.
 
@@ -123,8 +148,10 @@ class LatticeSubstrate:
         self.source = world.cell_centre(*world.light_source) if world.light else None
         if self.source is not None:
             wall_cells = np.flatnonzero(self.wall)
-            self._wall_shadow = light.shadowed_by_points(
-                self.source, grid.centres(np.arange(grid.size)), grid.centres(wall_cells), 0.5)
+            self._wall_shadow = (
+                program_wall_shadow(grid, self.wall, world.light_source) if self.program_light
+                else light.shadowed_by_points(self.source, grid.centres(np.arange(grid.size)),
+                                              grid.centres(wall_cells), 0.5))
         self.scene = Scene(size=world.extent, walls=world.wall_rects(),
                            light=None if self.source is None else tuple(self.source),
                            reach_radius=REACH_RADIUS)

@@ -11,7 +11,7 @@ from controllers import turing
 from physswarm import metrics
 from physswarm import world as worlds
 from physswarm.hexgrid import HexGrid
-from physswarm.lattice import program_face_vectors, program_sweep_ranks
+from physswarm.lattice import program_face_vectors, program_sweep_ranks, program_wall_shadow
 from physswarm.run import make_substrate, metrics_csv, run
 from physswarm.view import LIGHT_LIT, FaceView
 
@@ -149,6 +149,20 @@ def test_program_light_is_in_index_coordinates():
     dots = sub.view(np.array([0])).light_dots[0]
     # row 53 (0-based) is odd: its east face is (0.5, 0)
     assert dots[0] == pytest.approx(-0.4) and dots[3] == pytest.approx(0.8)
+
+
+def test_program_wall_shadow_is_one_ray_per_wall_cell_shifted_by_one():
+    # Source at cell (1, 1), one wall cell at (3, 1) (0-based col 2, row 0): the ray steps
+    # (1, 1/3) from (0, 0), hits (3, 1) at its third step and shades the 0-based cells it
+    # passes from there: one down and right of the wall cell, then along the ray to the edge.
+    # Six steps of 1/3 add up to 1.9999999999999998 in doubles, JavaScript's too: (6, 1).
+    grid = HexGrid(10, 10)
+    wall = np.zeros(grid.size, dtype=bool)
+    wall[grid.cell(2, 0)] = True
+    shade = program_wall_shadow(grid, wall, [1, 1])
+    shaded = sorted(zip(*grid.col_row(np.flatnonzero(shade))))
+    assert [(int(c), int(r)) for c, r in shaded] == [(3, 1), (4, 1), (5, 1), (6, 1), (7, 2),
+                                                      (8, 2)]
 
 
 def test_revisit_lets_a_module_that_moves_ahead_act_again():
@@ -292,7 +306,12 @@ def test_preset_standard_case_moves_at_the_programs_pace():
 STAND_IN = """
 var iterate = 0, goal = 0, goalstep = 0, shapedata = [], potenoff, lightforce, randomforce;
 var light, lightSource, meshNum = 100, cells = [], cells_tokn = [], cells_tokn_next = [];
-var radius = 0, start = [];
+var radius = 0, start = [], cellSize = 8, cells_x = [];
+for (var a = 0; a <= 100; a++) {
+  cells[a] = []; cells_x[a] = [];
+  for (var b = 0; b <= 100; b++) { cells[a][b] = [0, 0, 0]; cells_x[a][b] = 8 * a; }
+}
+cells[3][4][2] = 1;
 window.onload = function () {};
 function randomCells() {
   var xxx =80; var yyy =50; var rr = 1;
@@ -320,6 +339,7 @@ def test_harness_sets_the_case_seeds_and_counts_as_we_do(tmp_path):
     other = run_program(program, world, seed=6)
     assert one["program_goal_step"] == 4 and one["steps_to_light"] == 3
     assert one == again and one["shape_index_mean"] != other["shape_index_mean"]
+    assert one["centroid_x"] == [3.0] * 5  # its one module on column 3, from step 0
     # shape: (p + u + 0.07) / compact distance of 7 modules, u the seeded uniform draws
     assert 3.07 / metrics.compact_mean_distance(7) < one["shape_index_mean"]
     assert one["shape_index_mean"] < 4.07 / metrics.compact_mean_distance(7)
