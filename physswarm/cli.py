@@ -19,6 +19,7 @@
                         [--substrate lattice,physics] [--seeds 0-4] [--steps CAP]
                         [--set KEY=VALUE ...] --out DIR
     physswarm worlds [--keys [--controller NAME]]
+    physswarm program PROGRAM.js WORLD [--seeds 1-5] [--set KEY=VALUE ...] --out FILE.csv
 
 Bad input exits with status 2 and one line naming the offending key or value, before anything
 is written; so does a file that cannot be read or written, naming its path. A run stopped by a
@@ -162,6 +163,16 @@ def build_parser() -> argparse.ArgumentParser:
     p_check.add_argument("--substrate", metavar="NAME[,NAME]",
                          help="substrate(s) to check (default: the baseline's)")
     _add_executor_options(p_check)
+
+    p_program = sub.add_parser("program", help="run the author's published program headless "
+                                               "(Node.js) on a world's case, over seeds")
+    p_program.add_argument("program", type=Path, metavar="PROGRAM.js",
+                           help="a copy of cell_robot2024Project4Final.js (not shipped here)")
+    p_program.add_argument("world")
+    p_program.add_argument("--seeds", default="1-5", help="seed range or list (default 1-5)")
+    p_program.add_argument("--set", dest="overrides", action="append", default=[],
+                           metavar="KEY=VALUE", help="override a world key the program has")
+    p_program.add_argument("--out", type=Path, required=True, help="CSV file, one row per run")
 
     p_worlds = sub.add_parser("worlds", help="list the bundled worlds")
     p_worlds.add_argument("--keys", action="store_true", help="list every world key instead")
@@ -370,6 +381,42 @@ def cmd_robustness(args) -> int:
         print(robustness.table(rows))
         print(f"wrote {args.out}/robustness-{key}.csv and .png (runs in the store "
               f"'{args.store}')")
+
+def cmd_program(args) -> int:
+    import csv
+
+    from physswarm import batch
+    from physswarm.twin.program import CASE_KEYS, FIXED_BY_PROGRAM, ProgramError, run_program
+
+    seeds = batch.parse_seeds(args.seeds)
+    foreign = [k for k, _ in map(worlds.parse_override, args.overrides) if k not in CASE_KEYS]
+    if foreign:
+        raise UsageError(f"--set {foreign[0]}: the program has no such setting "
+                         f"(it has {', '.join(CASE_KEYS)})")
+    world = worlds.load(args.world, args.overrides)
+    fixed = [k for k in FIXED_BY_PROGRAM
+             if world.params[k] != worlds.schema(world.controller)[k].default]
+    if fixed:
+        raise UsageError(f"world key '{fixed[0]}' = {world.params[fixed[0]]!r}: the program "
+                         f"has it fixed at its default")
+    if args.out.is_dir():
+        raise UsageError(f"--out '{args.out}' is a folder: give a CSV file")
+    fields = ["world", "seed", "steps_to_light", "program_goal_step", "shape_index_mean",
+              "steps_run", "active_final", "dormant_final"]
+    # one row written per finished run, so that an interrupted batch keeps what it made
+    with open(args.out, "w", newline="") as fh:
+        out = csv.DictWriter(fh, fields, extrasaction="ignore")
+        out.writeheader()
+        for seed in seeds:
+            try:
+                row = {"world": world.name, "seed": seed, **run_program(args.program, world, seed)}
+            except ProgramError as exc:
+                raise UsageError(f"program: {exc}") from None
+            out.writerow(row)
+            fh.flush()
+            print(f"seed {seed}: steps to light {row['steps_to_light']}, "
+                  f"mean shape index {row['shape_index_mean']:.3f}", flush=True)
+    print(f"wrote {args.out}")
     return 0
 
 
@@ -615,7 +662,8 @@ def main(argv: list[str] | None = None) -> int:
             args = build_parser().parse_args(argv)
             status = {"run": cmd_run, "sweep": cmd_sweep, "worlds": cmd_worlds, "plot": cmd_plot,
                       "panel": cmd_panel, "validate": cmd_validate, "robustness": cmd_robustness,
-                      "report": cmd_report, "regress": cmd_regress}[args.command](args)
+                      "report": cmd_report, "regress": cmd_regress,
+                      "program": cmd_program}[args.command](args)
             sys.stdout.flush()  # here, not at exit, so that a closed pipe is reported
             return status
         except (worlds.WorldError, UsageError, StoreError, ClaimError, SuiteError,
