@@ -9,7 +9,7 @@ import shutil
 import numpy as np
 import pytest
 
-from controllers import turing
+from physswarm.controllers import turing
 from physswarm import metrics
 from physswarm import world as worlds
 from physswarm.hexgrid import HexGrid
@@ -254,11 +254,12 @@ def test_physics_refuses_lattice_only_program_behaviours(override):
         make_substrate("physics", world, np.random.default_rng(0))
 
 
-# sha256 of metrics.csv from main before these keys existed (seed 3), so that every key off
-# is shown to give the same bytes, not merely similar figures.
+# sha256 of metrics.csv from main before these keys existed (seed 3; with the imperfect-hardware
+# `failed` column, all 0: without it the same files hash to a28dfba3... and a48eb329..., as main
+# gave before that column), so that every key off is shown to give the same bytes.
 MAIN_METRICS = {
-    ("light", 100): "a28dfba33cce5037e8f162f7bfd4f7d4445f5ac21918a6e2b3d9bc9f11d9008d",
-    ("growth", 60): "a48eb32977d4e08262417f8c5ee8588cc2909b0c345b7fd3849a87c92bce4db1",
+    ("light", 100): "770cb4e4ef32d06ec7f83f92c921bf3c4ad846b301b01dc41e7fa4bf59703360",
+    ("growth", 60): "36cade838b336ec096a816b819a84b202228d7e7e7cb623c4792e17870bae7ab",
 }
 
 
