@@ -98,6 +98,19 @@ def test_p0_spreads_more_than_p8_in_the_light():
     assert sum(a > b for a, b in zip(shape[0], shape[8])) >= 4
 
 
+def test_a_group_of_17_reaches_the_light_as_one():
+    """R = 2 (17 modules, the paper's smallest group in Table 1), full size, 3000 control steps
+    at most. Such a group opens into rings that no module could leave or fill, and froze; the
+    median bound is about twice the R = 3 median on disks (README)."""
+    steps = []
+    for seed in SEEDS:
+        s = _run("light", ["R=2"], seed, steps=3000)[0].summary
+        if s["steps_to_light"] is not None and s["groups_final"] == 1:
+            steps.append(s["steps_to_light"])
+    assert len(steps) >= 4
+    assert np.median(steps) <= 2000
+
+
 # Reduced walls: the wall 14 cells from the start instead of 36, the light 14 cells beyond it.
 # R = 3 (33 modules) at the 5-wide opening; R = 4 (61) at the 3-wide one, where a group of 33
 # stalls in 2 of 5 seeds within 8000 steps (measured): the full-size runs are the test below.

@@ -9,8 +9,9 @@ import sys
 import numpy as np
 import pytest
 
+from physswarm import metrics
 from physswarm import world as worlds
-from physswarm.controllers.turing import TuringController
+from physswarm.controllers.turing import TuringController, allowed_targets
 from physswarm.lattice import LatticeSubstrate
 from physswarm.physics import PhysicsSubstrate
 from physswarm.physics.contention import neighbour_lists, take_turns
@@ -169,6 +170,61 @@ def test_flanked_move_squeezes_through_without_splitting_the_trio(seed, backed):
     assert sub.bonds.broken == 0
 
 
+def _ring(n: int, turn: float = np.radians(7)) -> np.ndarray:
+    """Centres of n modules in a regular ring, each touching the next."""
+    angles = turn + 2 * np.pi * np.arange(n) / n
+    return np.array([30.0, 30.0]) + 0.5 / np.sin(np.pi / n) * np.stack(
+        [np.cos(angles), np.sin(angles)], axis=1)
+
+
+def test_a_hole_no_disk_fits_offers_a_gap_closing_slot():
+    """A ring of four: the slot touching module 0's two neighbours is where module 2 is. The
+    face offers instead the place on the way there where module 0 first touches module 2."""
+    sub = _placed(_ring(4))
+    view = sub.view(np.arange(1))
+    face = next(f for f in range(FACES) if view.occupied[0, (f - 1) % 6]
+                and view.occupied[0, (f + 1) % 6])
+    assert not view.blocked[0, face]
+    slot, pos = sub.sensed.slots[0, face], sub.positions
+    assert sub.sensed.anchor[0, face] == 2
+    assert abs(np.linalg.norm(slot - pos[2]) - 1.0) < 1e-9  # touching module 2
+    assert np.linalg.norm(slot - pos[0]) == pytest.approx(np.sqrt(2) - 1.0)  # on the diagonal
+
+
+def test_a_slot_where_the_module_already_is_is_no_move():
+    """Neighbours 176 degrees apart on faces 1 and 3: the place touching both (the module's
+    mirror image across them) is 0.07 diameters away, within a mover's arrival distance."""
+    sub = _placed([[10, 10], list(np.array([10, 10]) + _unit(np.radians(32))),
+                   list(np.array([10, 10]) + _unit(np.radians(208)))])
+    view = sub.view(np.arange(1))
+    assert view.neighbour[0, 1] == 1 and view.neighbour[0, 3] == 2
+    assert view.blocked[0, 2] and not allowed_targets(view)[0]
+
+
+@pytest.mark.parametrize("n", [4, 5, 7, 8])
+def test_a_ring_the_guard_holds_moves_on(n):
+    """A closed ring of n disks and nothing else. Each module's two neighbours do not touch,
+    so the guard lets it move only into the gap between them, into the ring. Rings of 4 and 5
+    hold a hole no disk fits in; in rings of 7 and 8 the bends are wider than the lattice's
+    120 degrees, so the place touching both neighbours is nearer than a diameter to the module
+    itself. (A ring of 6 is the lattice's, whose hole takes a module.) Such rings used to freeze
+    for good; now one control step moves a module, the ring stays one group and, in most seeds,
+    gains a contact across it."""
+    view = _placed(_ring(n)).view(np.arange(n))
+    assert (view.occupied.sum(axis=1) == 2).all() and not view.linked.any()
+    assert allowed_targets(view).any()
+    crossed = 0
+    for seed in SEEDS:
+        sub = _placed(_ring(n))
+        sub.step(np.random.default_rng(seed))
+        snap = sub.snapshot(1)
+        assert snap.moves_completed >= 1
+        assert len(metrics.group_sizes(snap)) == 1
+        gap = (snap.contacts[:, 1] - snap.contacts[:, 0]) % n
+        crossed += int(((gap != 1) & (gap != n - 1)).any())
+    assert crossed >= 3
+
+
 def test_movers_start_two_faces_apart():
     world = worlds.load("light")
     rng = np.random.default_rng(5)
@@ -287,7 +343,34 @@ def test_grid_queries_match_brute_force(seed):
     queries = rng.random((500, 2)) * [34, 16] + 3  # some outside the centres' span
     near = ((queries[:, None] - points[None]) ** 2).sum(axis=2) < 0.9 ** 2
     assert np.array_equal(grid.any_within(queries, 0.9), near.any(axis=1))
+    besides = rng.integers(-1, 400, size=500)
+    near[besides >= 0, besides[besides >= 0]] = False
+    assert np.array_equal(grid.any_within(queries, 0.9, besides=besides), near.any(axis=1))
+    ends = queries + rng.uniform(-1, 1, size=(500, 2))
+    ignore = np.stack([besides, rng.integers(0, 400, size=500)], axis=1)
+    fraction, who = grid.first_contact(queries, ends, 0.5, ignore)
+    reach = _contact_fractions(queries, ends, points, 0.5, ignore)  # (queries, centres)
+    np.testing.assert_allclose(fraction, np.minimum(reach.min(axis=1), 1.0), atol=1e-12)
+    hit = who >= 0
+    assert np.array_equal(hit, np.isfinite(reach).any(axis=1))
+    np.testing.assert_allclose(reach[hit, who[hit]], fraction[hit], atol=1e-12)  # a first one
+    assert ((fraction > 0) & (fraction < 1)).sum() > 50 and (~hit).sum() > 50
     some = np.array([0, 7, 99])
     found = pairs_near(some, points, np.ones(400, bool), 1.3)
     assert sorted(map(tuple, found.tolist())) == sorted(
         (m, j) for m in some for j in np.flatnonzero(d2[m] <= 1.3 ** 2) if j != m)
+
+
+def _contact_fractions(a, b, points, radius, ignore):
+    """(queries, centres): how far along each segment it first comes within `radius` of each
+    centre, from the circle-segment intersection (inf: never, or an ignored centre)."""
+    u = (b - a)[:, None, :]
+    p = points[None, :, :] - a[:, None, :]
+    along, length2 = (u * p).sum(axis=2), (u * u).sum(axis=2)
+    outside = (p * p).sum(axis=2) - radius ** 2
+    with np.errstate(invalid="ignore"):
+        t = (along - np.sqrt(along ** 2 - length2 * outside)) / length2
+    t = np.where(outside <= 0, 0.0, np.where((along > 0) & (t <= 1.0), t, np.inf))
+    t[np.isnan(t)] = np.inf
+    t[(np.arange(len(points))[None, None, :] == ignore[:, :, None]).any(axis=1)] = np.inf
+    return t

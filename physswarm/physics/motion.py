@@ -9,11 +9,15 @@ Flanked moves (both faces beside the target occupied) cannot follow an arc: the 
 a gap of 0.73 diameters. Here the mechanism is the *magnetic squeeze*: the mover keeps its bonds
 to both flankers and drives straight at the point touching both; its wedge pushes them apart
 against their own compliant bonds, it passes, and the bonds and springs close the pair again
-behind it. The slot is held where it was, relative to the pivot, when the move began, so a
-flanker that yields does not drag it along.
+behind it. A gap-closing squeeze (see `physswarm.physics.sensing`) is a flanked move that stops
+where the mover touches the module across a hole too small for it.
+
+Every slot is held where it was, relative to its *anchor*, when the move began: the pivot, or
+for a gap-closing squeeze the module it goes to touch, which, unlike the flankers, does not
+yield, so the slot is not dragged along by what the mover pushes aside.
 
 A move that has not arrived within `move_timeout` substeps is abandoned: the mover drives back
-to where it started (relative to its pivot) until its move round ends (see the substrate).
+to where it started (relative to its anchor) until its move round ends (see the substrate).
 """
 
 from __future__ import annotations
@@ -78,22 +82,23 @@ class Moves:
         self.drive, self.timeout = drive, timeout
         self.moving = np.zeros(n, dtype=bool)
         self.returning = np.zeros(n, dtype=bool)
-        self.pivot = np.full(n, -1, dtype=np.int64)
+        self.anchor = np.full(n, -1, dtype=np.int64)  # the slot is held relative to it
         self.flank = np.full(n, -1, dtype=np.int64)  # second flanker of a flanked move
-        self.goal = np.zeros(n)  # world bearing of the slot seen from the pivot
-        self.home = np.zeros((n, 2))  # start position relative to the pivot
+        self.goal = np.zeros(n)  # world bearing of the slot seen from the anchor
+        self.home = np.zeros((n, 2))  # start position relative to the anchor
         self.elapsed = np.zeros(n, dtype=np.int64)  # substeps since the move began
         self.completed = self.abandoned = 0  # counters over the run
 
-    def start(self, movers: np.ndarray, pivot: np.ndarray, flank: np.ndarray,
+    def start(self, movers: np.ndarray, anchor: np.ndarray, flank: np.ndarray,
               slot: np.ndarray, positions: np.ndarray) -> None:
-        """Begin moves of `movers` around `pivot` (and `flank`, -1 if none) into `slot`."""
-        rel = slot - positions[pivot]
+        """Begin moves of `movers` into `slot`, one diameter from `anchor` (the pivot an arc
+        move goes round), flanked by `flank` (-1 if none)."""
+        rel = slot - positions[anchor]
         self.moving[movers] = True
         self.returning[movers] = False
-        self.pivot[movers], self.flank[movers] = pivot, flank
+        self.anchor[movers], self.flank[movers] = anchor, flank
         self.goal[movers] = np.arctan2(rel[:, 1], rel[:, 0])
-        self.home[movers] = positions[movers] - positions[pivot]
+        self.home[movers] = positions[movers] - positions[anchor]
         self.elapsed[movers] = 0
 
     def stop(self, modules: np.ndarray) -> None:
@@ -118,7 +123,7 @@ class Moves:
         if movers.size == 0:
             return movers, movers, np.zeros((0, 2))
         there, thrust, completed, abandoned = _advance(
-            movers, self.pivot, self.flank, self.goal, self.home, self.returning, self.elapsed,
+            movers, self.anchor, self.flank, self.goal, self.home, self.returning, self.elapsed,
             positions, velocities, self.drive.thrust, self.drive.contact, self.timeout)
         self.completed += completed
         self.abandoned += abandoned
@@ -126,13 +131,13 @@ class Moves:
 
 
 @numba.njit(cache=True)
-def _advance(movers, pivot, flank, goal, home, returning, elapsed, positions, velocities,
+def _advance(movers, anchor, flank, goal, home, returning, elapsed, positions, velocities,
              thrust, contact, timeout):
     """`Moves.advance` for every mover, updating `returning` and `elapsed` in place.
 
     An arc move aims at a waypoint at most ARC_LEAD ahead on the circle round its pivot; a
     flanked move or a return drives straight at its goal (the squeeze goes through the
-    flankers' gap). The slot is held where it was, relative to the pivot, when the move began.
+    flankers' gap). The slot is held where it was, relative to the anchor, when the move began.
     """
     m = movers.size
     there = np.zeros(m, dtype=np.bool_)
@@ -140,11 +145,11 @@ def _advance(movers, pivot, flank, goal, home, returning, elapsed, positions, ve
     completed = abandoned = 0
     for k in range(m):
         i = movers[k]
-        piv = positions[pivot[i]]
+        held = positions[anchor[i]]
         if returning[i]:
-            target = piv + home[i]
+            target = held + home[i]
         else:
-            target = piv + contact * np.array([np.cos(goal[i]), np.sin(goal[i])])
+            target = held + contact * np.array([np.cos(goal[i]), np.sin(goal[i])])
         off = positions[i] - target
         speed = np.sqrt(velocities[i, 0] ** 2 + velocities[i, 1] ** 2)
         if np.sqrt(off[0] ** 2 + off[1] ** 2) < ARRIVAL * contact and speed < SETTLED * thrust:
@@ -155,16 +160,16 @@ def _advance(movers, pivot, flank, goal, home, returning, elapsed, positions, ve
         if not returning[i] and elapsed[i] >= timeout:
             returning[i] = True
             abandoned += 1
-            target = piv + home[i]
+            target = held + home[i]
         waypoint, final = target, True
         if flank[i] < 0 and not returning[i]:
-            now = np.arctan2(positions[i, 1] - piv[1], positions[i, 0] - piv[0])
-            want = np.arctan2(target[1] - piv[1], target[0] - piv[0])
+            now = np.arctan2(positions[i, 1] - held[1], positions[i, 0] - held[0])
+            want = np.arctan2(target[1] - held[1], target[0] - held[0])
             lead = (want - now + np.pi) % (2 * np.pi) - np.pi
             if abs(lead) >= ARC_LEAD:
                 lead = ARC_LEAD if lead > 0 else -ARC_LEAD
                 final = False
-                waypoint = piv + contact * np.array([np.cos(now + lead), np.sin(now + lead)])
+                waypoint = held + contact * np.array([np.cos(now + lead), np.sin(now + lead)])
         force[k] = _thrust(waypoint, positions[i], velocities[i], final, thrust,
                            BRAKE_RANGE * contact)
     return there, force, completed, abandoned

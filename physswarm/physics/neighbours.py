@@ -45,12 +45,27 @@ class Grid:
         return _pairs_within(self.points[self.members], self.members, self.starts,
                              self.shape[0], self.shape[1], radius * radius)
 
-    def any_within(self, queries: np.ndarray, radius: float) -> np.ndarray:
-        """(m,) is any centre closer than `radius` (at most the cell side) to each query point?"""
+    def any_within(self, queries: np.ndarray, radius: float, besides: np.ndarray | None = None
+                   ) -> np.ndarray:
+        """(m,) is any centre closer than `radius` (at most the cell side) to each query point?
+        `besides[q]` is a centre query q does not count (-1: none)."""
         assert radius <= self.cell
+        if besides is None:
+            besides = np.full(len(queries), -1, dtype=np.int64)
         return _any_within(np.ascontiguousarray(queries, dtype=np.float64), self.points,
                            self.origin, self.cell, self.shape[0], self.shape[1], self.members,
-                           self.starts, radius * radius)
+                           self.starts, radius * radius, np.asarray(besides, dtype=np.int64))
+
+    def first_contact(self, starts: np.ndarray, ends: np.ndarray, radius: float,
+                      besides: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Along each segment from `starts[q]` to `ends[q]`, the first point within `radius` of
+        a centre not in `besides[q]` (a row of centres to ignore, -1 padded): (the fraction of
+        the way there, 1.0 if none; that centre, -1 if none)."""
+        assert 0.5 * np.linalg.norm(ends - starts, axis=1).max(initial=0.0) + radius <= self.cell
+        return _first_contact(np.ascontiguousarray(starts, dtype=np.float64),
+                              np.ascontiguousarray(ends, dtype=np.float64), self.points,
+                              self.origin, self.cell, self.shape[0], self.shape[1], self.members,
+                              self.starts, radius, np.asarray(besides, dtype=np.int64))
 
 
 @numba.njit(cache=True)
@@ -114,7 +129,7 @@ def _pair(ordered, members, a, b, squared_radius, pairs, squared, fill, k):
 
 
 @numba.njit(cache=True)
-def _any_within(queries, points, origin, cell, nx, ny, members, starts, squared_radius):
+def _any_within(queries, points, origin, cell, nx, ny, members, starts, squared_radius, besides):
     hit = np.zeros(queries.shape[0], dtype=np.bool_)
     for q in range(queries.shape[0]):
         cx = int(np.floor((queries[q, 0] - origin[0]) / cell))
@@ -124,6 +139,8 @@ def _any_within(queries, points, origin, cell, nx, ny, members, starts, squared_
                 c = y * nx + x
                 for m in range(starts[c], starts[c + 1]):
                     j = members[m]
+                    if j == besides[q]:
+                        continue
                     dx = points[j, 0] - queries[q, 0]
                     dy = points[j, 1] - queries[q, 1]
                     if dx * dx + dy * dy < squared_radius:
@@ -134,6 +151,40 @@ def _any_within(queries, points, origin, cell, nx, ny, members, starts, squared_
             if hit[q]:
                 break
     return hit
+
+
+@numba.njit(cache=True)
+def _first_contact(a, b, points, origin, cell, nx, ny, members, starts, radius, besides):
+    """`Grid.first_contact`: the centres that matter are within half a segment plus the radius
+    of its middle, so within the 3 x 3 cells around the middle."""
+    fraction = np.ones(a.shape[0])
+    who = np.full(a.shape[0], -1, dtype=np.int64)
+    for q in range(a.shape[0]):
+        ux, uy = b[q, 0] - a[q, 0], b[q, 1] - a[q, 1]
+        length2 = ux * ux + uy * uy
+        cx = int(np.floor((a[q, 0] + 0.5 * ux - origin[0]) / cell))
+        cy = int(np.floor((a[q, 1] + 0.5 * uy - origin[1]) / cell))
+        for y in range(max(cy - 1, 0), min(cy + 2, ny)):
+            for x in range(max(cx - 1, 0), min(cx + 2, nx)):
+                c = y * nx + x
+                for m in range(starts[c], starts[c + 1]):
+                    j = members[m]
+                    if (besides[q] == j).any():
+                        continue
+                    # |a + t u - p|^2 = radius^2: t^2 |u|^2 - 2 t u.(p - a) + |p - a|^2 - r^2
+                    px, py = points[j, 0] - a[q, 0], points[j, 1] - a[q, 1]
+                    along = ux * px + uy * py
+                    outside = px * px + py * py - radius * radius
+                    if outside <= 0.0:
+                        t = 0.0
+                    else:
+                        disc = along * along - length2 * outside
+                        if disc < 0.0 or along <= 0.0 or length2 == 0.0:
+                            continue
+                        t = (along - np.sqrt(disc)) / length2
+                    if t < fraction[q]:
+                        fraction[q], who[q] = t, j
+    return fraction, who
 
 
 @numba.njit(cache=True)

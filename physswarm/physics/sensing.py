@@ -9,8 +9,18 @@ is free (else it is not seen this round, as a real sector sensor would see only 
 A face with no module on it offers a *slot*: the place one diameter from the module that also
 touches the neighbour(s) beside the face: for a face with one occupied side face, the point
 touching the module and that pivot neighbour; for a flanked face (both sides occupied), the
-point touching both flankers. A slot overlapped by another module, a wall or the arena edge
-"does not fit": the face is `blocked`, so the controller never picks it.
+point touching both flankers, which is the module's mirror image across them (one diameter away
+on the lattice, where flankers are always 120 degrees apart; nearer on disks, where they may be
+up to 180 degrees apart). A slot overlapped by another module (the module itself excepted: it
+leaves its place), a wall or the arena edge "does not fit": the face is `blocked`, so the
+controller never picks it.
+
+One exception, a property of disks: a flanked slot that does not fit because of another module
+(the hole of a ring of four or five disks, which no disk fits in and which the lattice cannot
+have) offers a *gap-closing* slot instead: the point on the way to it where the mover first
+touches that module. The flankers, bonded to the mover, yield as it squeezes in, and the ring
+gains a contact across it. The slot is held relative to the module it touches (`anchor`).
+A slot nearer the module than a mover's arrival distance is where it already is: no move.
 """
 
 from __future__ import annotations
@@ -21,6 +31,7 @@ import numba
 import numpy as np
 
 from physswarm import light as lightlib
+from physswarm.physics.motion import ARRIVAL
 from physswarm.physics.neighbours import Grid
 from physswarm.view import FACES, LIGHT_LIT, LIGHT_NONE, LIGHT_SHADOWED, FaceView
 
@@ -54,6 +65,8 @@ class Sensed:
     near: np.ndarray  # (K, 2) pairs within the exclusion distance, i < j (`Grid` order)
     pivot: np.ndarray  # (n, 6) active neighbour on a face beside each face (face k-1 first; -1)
     flank: np.ndarray  # (n, 6) the one on face k+1 where both beside face k are occupied (-1)
+    anchor: np.ndarray  # (n, 6) module each slot is held relative to: the pivot, or for a
+    # gap-closing slot the module it touches (-1: none)
 
 
 @numba.njit(cache=True)
@@ -134,6 +147,29 @@ def far_intersection(a: np.ndarray, b: np.ndarray, away: np.ndarray, c: float) -
     return mid + side * height * normal
 
 
+def fit_slots(grid: Grid, mod: np.ndarray, own: np.ndarray, slots: np.ndarray,
+              piv: np.ndarray, flk: np.ndarray, geo: Geometry
+              ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Which of the slots of empty faces fit: (slots, fits, anchors), one row per face.
+
+    Row q is a face of module `mod[q]` (at `own[q]`) with slot `slots[q]`, pivot `piv[q]` and,
+    if flanked, second flanker `flk[q]` (-1 if not). A flanked slot that another module crowds
+    becomes the gap-closing slot where the mover first touches that module, its anchor.
+    """
+    fits = ~grid.any_within(slots, geo.contact * SLOT_CLEARANCE, besides=mod)
+    anchor = piv.copy()
+    closing = np.flatnonzero((flk >= 0) & ~fits)
+    if closing.size:
+        ignore = np.stack([mod[closing], piv[closing], flk[closing]], axis=1)
+        part, met = grid.first_contact(own[closing], slots[closing], geo.contact, ignore)
+        slots = slots.copy()
+        slots[closing] = own[closing] + part[:, None] * (slots[closing] - own[closing])
+        fits[closing] = met >= 0
+        anchor[closing] = met
+    fits &= np.linalg.norm(slots - own, axis=1) >= ARRIVAL * geo.contact
+    return slots, fits, anchor
+
+
 def sense(positions: np.ndarray, angles: np.ndarray, active: np.ndarray, bonds, geo: Geometry,
           moving: np.ndarray | None = None) -> Sensed:
     """The face view of every module from the current body state (`bonds`: a `Bonds`;
@@ -185,11 +221,14 @@ def sense(positions: np.ndarray, angles: np.ndarray, active: np.ndarray, bonds, 
                                geo.contact)
     empty_slots = np.where(single[:, None], around,
                            np.where(flanked[:, None], beside, slots[mod, fc]))
+    empty_slots, fits, anchor_of = fit_slots(grid, mod, own, empty_slots, piv, flk, geo)
     slots[mod, fc] = empty_slots
+    anchor = pivot.copy()
+    anchor[mod, fc] = anchor_of
     wall = np.zeros((n, FACES), dtype=bool)
     wall[mod, fc] = walled(empty_slots, geo)
     crowded = np.zeros((n, FACES), dtype=bool)
-    crowded[mod, fc] = grid.any_within(empty_slots, geo.contact * SLOT_CLEARANCE)
+    crowded[mod, fc] = ~fits
     blocked = dormant_there | wall | crowded  # all on empty faces
 
     seen = close[seen_mask]
@@ -202,7 +241,7 @@ def sense(positions: np.ndarray, angles: np.ndarray, active: np.ndarray, bonds, 
                     linked=linked, light_dir=np.zeros((n, 2)), light=np.zeros(n, np.int8),
                     scan_rank=rank)
     return Sensed(view=view, slots=slots, seen=seen, latchable=latchable, near=near,
-                  pivot=pivot, flank=flank)
+                  pivot=pivot, flank=flank, anchor=anchor)
 
 
 def sense_light(source, positions: np.ndarray, angles: np.ndarray, rows: np.ndarray,

@@ -190,7 +190,7 @@ class PhysicsSubstrate:
 
     def walk_dormant(self, dormant: np.ndarray, rng: np.random.Generator) -> None:
         """Each dormant module's walk this step: the slot of the face its controller picks,
-        held relative to the neighbour beside that face (if any)."""
+        held relative to its anchor (the neighbour beside that face, if any)."""
         self.walk_target[:] = np.nan
         self.walk_pivot[:] = -1
         if dormant.size == 0:
@@ -198,10 +198,10 @@ class PhysicsSubstrate:
         picks = self.controller.draw_uniform(rng, self.n_modules)
         faces = self.controller.dormant_steps(self.view(dormant), picks[dormant])
         walkers, faces = dormant[faces >= 0], faces[faces >= 0]
-        pivot = self.sensed.pivot[walkers, faces]
-        self.walk_pivot[walkers] = pivot
+        anchor = self.sensed.anchor[walkers, faces]
+        self.walk_pivot[walkers] = anchor
         self.walk_target[walkers] = (self.sensed.slots[walkers, faces]
-                                     - np.where(pivot[:, None] >= 0, self.positions[pivot], 0.0))
+                                     - np.where(anchor[:, None] >= 0, self.positions[anchor], 0.0))
 
     def _revive(self, dormant: np.ndarray) -> None:
         """Revival, once the first round has carried the dormant walk out: the lattice walks,
@@ -251,7 +251,8 @@ class PhysicsSubstrate:
         self.bonds.add(np.concatenate([np.stack([movers, pivot], 1),
                                        np.stack([movers, flank], 1)[flank >= 0]]))
         self.bonds.release(movers, keep_partner=keep)
-        self.moves.start(movers, pivot, flank, self.sensed.slots[movers, faces], self.positions)
+        self.moves.start(movers, self.sensed.anchor[movers, faces], flank,
+                         self.sensed.slots[movers, faces], self.positions)
 
     def command_move(self, module: int, face: int) -> bool:
         """Start a move of `module` through `face` as if its controller chose it, if the face is
