@@ -28,7 +28,8 @@ from physswarm.store import RunKey, Store
 #: Summary fields written for each run, after the grid keys and the seed.
 FIELDS = ("steps_run", "steps_to_light", "modules_initial", "active_final", "dormant_final",
           "groups_final", "large_groups_final", "small_groups_final", "shape_index_mean",
-          "shape_raw_mean", "moves_per_step", "moves_started_per_step")
+          "shape_raw_mean", "moves_per_step", "moves_started_per_step", "steps_since_move_final",
+          "longest_stall")
 
 
 def parse_grid(texts: list[str]) -> dict[str, list]:

@@ -210,6 +210,8 @@ def format_summary(s: dict, wall_time: float, out: Path) -> str:
         f"{s['dormant_final']} dormant; {s['groups_final']} group(s)",
         f"  mean shape index {s['shape_index_mean']:.3f} (raw {s['shape_raw_mean']:.3f}); "
         f"{s['moves_per_step']:.1f} moves per step" if s["shape_index_mean"] is not None else "",
+        f"  no move completed for the last {s['steps_since_move_final']} steps; "
+        f"longest such stall {s['longest_stall']} steps",
         f"  wrote {out}/summary.json and {out}/metrics.csv",
     ]
     return "\n".join(line for line in lines if line)

@@ -20,7 +20,8 @@ from physswarm.snapshot import Scene, Snapshot
 SMALL_GROUP = 3
 
 COLUMNS = ("step", "active", "dormant", "groups", "small_groups", "potential_region",
-           "shape_index", "shape_raw", "light_reached", "moves", "moves_started")
+           "shape_index", "shape_raw", "light_reached", "moves", "moves_started",
+           "steps_since_move")
 
 
 def mean_distance(points: np.ndarray) -> float:
@@ -106,8 +107,11 @@ def final(snapshot: Snapshot) -> dict:
     }
 
 
-def row(snapshot: Snapshot, scene: Scene) -> dict:
-    """One metrics.csv row for a snapshot."""
+def row(snapshot: Snapshot, scene: Scene, previous: dict | None = None) -> dict:
+    """One metrics.csv row for a snapshot; `previous` is the row of the step before (None at
+    the start). `steps_since_move` counts the control steps since a move was last completed
+    anywhere in the swarm (0 in a step that completes one, and at the start): a group that
+    cannot move shows it growing step by step, a slow one keeps it small."""
     active = snapshot.active
     sizes = group_sizes(snapshot)
     index, raw = shape(snapshot.positions[active])
@@ -123,6 +127,8 @@ def row(snapshot: Snapshot, scene: Scene) -> dict:
         "light_reached": light_reached(snapshot, scene),
         "moves": int(snapshot.moves_completed),
         "moves_started": int(snapshot.moves_started),
+        "steps_since_move": (0 if previous is None or snapshot.moves_completed
+                             else previous["steps_since_move"] + 1),
     }
 
 
@@ -143,6 +149,8 @@ def summary(rows: list[dict]) -> dict:
         "shape_raw_mean": _mean(upto, "shape_raw"),
         "moves_per_step": _mean(upto, "moves"),
         "moves_started_per_step": _mean(upto, "moves_started"),
+        "steps_since_move_final": last["steps_since_move"],
+        "longest_stall": max(r["steps_since_move"] for r in rows),
     }
 
 

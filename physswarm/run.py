@@ -97,7 +97,7 @@ def run(world: World, substrate: str = DEFAULT_SUBSTRATE, seed: int = 0, steps: 
                     if checker is not None:
                         checker.check(step)
                     snap = sub.snapshot(step)
-                    rows.append(metrics.row(snap, sub.scene))
+                    rows.append(metrics.row(snap, sub.scene, rows[-1]))
                     for obs in observers:
                         obs.on_step(snap, sub.scene)
                     if bar is not None:

@@ -11,7 +11,8 @@ from physswarm import cli, metrics
 
 SUMMARY_KEYS = {"world", "substrate", "seed", "params", "steps_run", "modules_initial",
                 "active_final", "dormant_final", "groups_final", "steps_to_light",
-                "shape_index_mean", "shape_raw_mean", "interrupted"}
+                "shape_index_mean", "shape_raw_mean", "steps_since_move_final", "longest_stall",
+                "interrupted"}
 
 
 def test_run_writes_summary_and_metrics(tmp_path, capsys):

@@ -101,12 +101,14 @@ def test_p0_spreads_more_than_p8_in_the_light():
 def test_a_group_of_17_reaches_the_light_as_one():
     """R = 2 (17 modules, the paper's smallest group in Table 1), full size, 3000 control steps
     at most. Such a group opens into rings that no module could leave or fill, and froze; the
-    median bound is about twice the R = 3 median on disks (README)."""
+    median bound is about twice the R = 3 median on disks (README). A run that reaches the light
+    never stood still for 100 steps on the way."""
     steps = []
     for seed in SEEDS:
         s = _run("light", ["R=2"], seed, steps=3000)[0].summary
         if s["steps_to_light"] is not None and s["groups_final"] == 1:
             steps.append(s["steps_to_light"])
+            assert s["longest_stall"] < 100
     assert len(steps) >= 4
     assert np.median(steps) <= 2000
 
