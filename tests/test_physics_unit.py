@@ -179,7 +179,8 @@ def _ring(n: int, turn: float = np.radians(7)) -> np.ndarray:
 
 def test_a_hole_no_disk_fits_offers_a_gap_closing_slot():
     """A ring of four: the slot touching module 0's two neighbours is where module 2 is. The
-    face offers instead the place on the way there where module 0 first touches module 2."""
+    face offers instead the place on the way there where module 0 first touches module 2; not
+    to a dormant module 0, which has no bonds to squeeze in with."""
     sub = _placed(_ring(4))
     view = sub.view(np.arange(1))
     face = next(f for f in range(FACES) if view.occupied[0, (f - 1) % 6]
@@ -189,6 +190,9 @@ def test_a_hole_no_disk_fits_offers_a_gap_closing_slot():
     assert sub.sensed.anchor[0, face] == 2
     assert abs(np.linalg.norm(slot - pos[2]) - 1.0) < 1e-9  # touching module 2
     assert np.linalg.norm(slot - pos[0]) == pytest.approx(np.sqrt(2) - 1.0)  # on the diagonal
+    dormant = _placed(_ring(4), active=[False, True, True, True]).view(np.arange(1))
+    assert dormant.occupied[0, (face - 1) % 6] and dormant.occupied[0, (face + 1) % 6]
+    assert dormant.blocked[0, face]
 
 
 def test_a_slot_where_the_module_already_is_is_no_move():

@@ -17,9 +17,11 @@ controller never picks it.
 
 One exception, a property of disks: a flanked slot that does not fit because of another module
 (the hole of a ring of four or five disks, which no disk fits in and which the lattice cannot
-have) offers a *gap-closing* slot instead: the point on the way to it where the mover first
-touches that module. The flankers, bonded to the mover, yield as it squeezes in, and the ring
-gains a contact across it. The slot is held relative to the module it touches (`anchor`).
+have) offers an active module a *gap-closing* slot instead: the point on the way to it where
+the mover first touches that module. The flankers, bonded to the mover, yield as it squeezes
+in, and the ring gains a contact across it. The slot is held relative to the module it
+touches (`anchor`). A dormant module has no bonds to squeeze with: for it the face stays
+blocked.
 A slot nearer the module than a mover's arrival distance is where it already is: no move.
 """
 
@@ -148,17 +150,18 @@ def far_intersection(a: np.ndarray, b: np.ndarray, away: np.ndarray, c: float) -
 
 
 def fit_slots(grid: Grid, mod: np.ndarray, own: np.ndarray, slots: np.ndarray,
-              piv: np.ndarray, flk: np.ndarray, geo: Geometry
+              piv: np.ndarray, flk: np.ndarray, squeezes: np.ndarray, geo: Geometry
               ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Which of the slots of empty faces fit: (slots, fits, anchors), one row per face.
 
     Row q is a face of module `mod[q]` (at `own[q]`) with slot `slots[q]`, pivot `piv[q]` and,
     if flanked, second flanker `flk[q]` (-1 if not). A flanked slot that another module crowds
-    becomes the gap-closing slot where the mover first touches that module, its anchor.
+    becomes, where `squeezes[q]` (an active module: it keeps bonds to its flankers as it
+    squeezes), the gap-closing slot where the mover first touches that module, its anchor.
     """
     fits = ~grid.any_within(slots, geo.contact * SLOT_CLEARANCE, besides=mod)
     anchor = piv.copy()
-    closing = np.flatnonzero((flk >= 0) & ~fits)
+    closing = np.flatnonzero((flk >= 0) & ~fits & squeezes)
     if closing.size:
         ignore = np.stack([mod[closing], piv[closing], flk[closing]], axis=1)
         part, met = grid.first_contact(own[closing], slots[closing], geo.contact, ignore)
@@ -221,7 +224,8 @@ def sense(positions: np.ndarray, angles: np.ndarray, active: np.ndarray, bonds, 
                                geo.contact)
     empty_slots = np.where(single[:, None], around,
                            np.where(flanked[:, None], beside, slots[mod, fc]))
-    empty_slots, fits, anchor_of = fit_slots(grid, mod, own, empty_slots, piv, flk, geo)
+    empty_slots, fits, anchor_of = fit_slots(grid, mod, own, empty_slots, piv, flk, active[mod],
+                                             geo)
     slots[mod, fc] = empty_slots
     anchor = pivot.copy()
     anchor[mod, fc] = anchor_of

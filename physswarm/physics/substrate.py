@@ -190,7 +190,7 @@ class PhysicsSubstrate:
 
     def walk_dormant(self, dormant: np.ndarray, rng: np.random.Generator) -> None:
         """Each dormant module's walk this step: the slot of the face its controller picks,
-        held relative to its anchor (the neighbour beside that face, if any)."""
+        held relative to the neighbour beside that face (if any)."""
         self.walk_target[:] = np.nan
         self.walk_pivot[:] = -1
         if dormant.size == 0:
@@ -198,10 +198,10 @@ class PhysicsSubstrate:
         picks = self.controller.draw_uniform(rng, self.n_modules)
         faces = self.controller.dormant_steps(self.view(dormant), picks[dormant])
         walkers, faces = dormant[faces >= 0], faces[faces >= 0]
-        anchor = self.sensed.anchor[walkers, faces]
-        self.walk_pivot[walkers] = anchor
+        pivot = self.sensed.pivot[walkers, faces]
+        self.walk_pivot[walkers] = pivot
         self.walk_target[walkers] = (self.sensed.slots[walkers, faces]
-                                     - np.where(anchor[:, None] >= 0, self.positions[anchor], 0.0))
+                                     - np.where(pivot[:, None] >= 0, self.positions[pivot], 0.0))
 
     def _revive(self, dormant: np.ndarray) -> None:
         """Revival, once the first round has carried the dormant walk out: the lattice walks,
