@@ -145,7 +145,9 @@ def test_no_move_into_an_occupied_or_walled_slot(seed):
 @pytest.mark.parametrize("seed", SEEDS)
 @pytest.mark.parametrize("backed", [False, True])
 def test_flanked_move_squeezes_through_without_splitting_the_trio(seed, backed):
-    """Both faces beside the target are occupied: the mover passes between its flankers."""
+    """Both faces beside the target are occupied: the mover passes between its flankers, and
+    the modules end where they were on the whole, leaning towards neither flanker (a slot held
+    relative to one flanker shifted them 0.05-0.09 diameters its way at every squeeze)."""
     rng = np.random.default_rng(seed)
     turn, origin = rng.uniform(0, 2 * np.pi), rng.uniform(20, 60, size=2)
     flank_a, flank_b = origin + _unit(turn - np.pi / 3), origin + _unit(turn + np.pi / 3)
@@ -158,8 +160,11 @@ def test_flanked_move_squeezes_through_without_splitting_the_trio(seed, backed):
                 and view.occupied[0, (f + 1) % 6])
     slot = sub.sensed.slots[0, face].copy()
     np.testing.assert_allclose(slot, origin + _unit(turn), atol=1e-9)  # touches both flankers
+    start = sub.positions.copy()
     assert sub.command_move(0, face)
     sub.run_substeps(sub.params.move_timeout)
+    across = _unit(turn - np.pi / 2)  # from flank_b's side to flank_a's
+    assert abs((sub.positions - start).mean(axis=0) @ across) < 0.01
     assert not sub.moves.moving[0] and sub.moves.completed == 1 and sub.moves.abandoned == 0
     pos = sub.positions
     assert np.linalg.norm(pos[0] - slot) < 0.25

@@ -12,9 +12,12 @@ against their own compliant bonds, it passes, and the bonds and springs close th
 behind it. A gap-closing squeeze (see `physswarm.physics.sensing`) is a flanked move that stops
 where the mover touches the module across a hole too small for it.
 
-Every slot is held where it was, relative to its *anchor*, when the move began: the pivot, or
-for a gap-closing squeeze the module it goes to touch, which, unlike the flankers, does not
-yield, so the slot is not dragged along by what the mover pushes aside.
+Every slot is held where it was, when the move began, relative to what the mover does not push
+aside: an arc move's relative to its pivot (its *anchor*); a flanked move's relative to the
+midpoint of its two flankers, which yield about equally, so that neither drags the slot its
+way; a gap-closing squeeze's relative to the module it goes to touch (its anchor). Holding a
+flanked slot relative to one flanker, always the one on the face before, made every squeeze
+lean the same way round, and groups drifted sideways of where they headed (README).
 
 A move that has not arrived within `move_timeout` substeps is abandoned: the mover drives back
 to where it started (relative to its anchor) until its move round ends (see the substrate).
@@ -82,23 +85,26 @@ class Moves:
         self.drive, self.timeout = drive, timeout
         self.moving = np.zeros(n, dtype=bool)
         self.returning = np.zeros(n, dtype=bool)
-        self.anchor = np.full(n, -1, dtype=np.int64)  # the slot is held relative to it
+        self.anchor = np.full(n, -1, dtype=np.int64)  # the slot is held relative to it ...
         self.flank = np.full(n, -1, dtype=np.int64)  # second flanker of a flanked move
-        self.goal = np.zeros(n)  # world bearing of the slot seen from the anchor
-        self.home = np.zeros((n, 2))  # start position relative to the anchor
+        self.between = np.zeros(n, dtype=bool)  # ... or to its midpoint with the flank
+        self.goal = np.zeros((n, 2))  # the slot relative to where it is held
+        self.home = np.zeros((n, 2))  # the start relative to where the slot is held
         self.elapsed = np.zeros(n, dtype=np.int64)  # substeps since the move began
         self.completed = self.abandoned = 0  # counters over the run
 
     def start(self, movers: np.ndarray, anchor: np.ndarray, flank: np.ndarray,
-              slot: np.ndarray, positions: np.ndarray) -> None:
-        """Begin moves of `movers` into `slot`, one diameter from `anchor` (the pivot an arc
-        move goes round), flanked by `flank` (-1 if none)."""
-        rel = slot - positions[anchor]
+              between: np.ndarray, slot: np.ndarray, positions: np.ndarray) -> None:
+        """Begin moves of `movers` into `slot`, flanked by `flank` (-1 if none) and held
+        relative to `anchor` (the pivot an arc move goes round), or where `between`, to the
+        midpoint of `anchor` and `flank`."""
+        held = np.where(between[:, None], 0.5 * (positions[anchor] + positions[flank]),
+                        positions[anchor])
         self.moving[movers] = True
         self.returning[movers] = False
-        self.anchor[movers], self.flank[movers] = anchor, flank
-        self.goal[movers] = np.arctan2(rel[:, 1], rel[:, 0])
-        self.home[movers] = positions[movers] - positions[anchor]
+        self.anchor[movers], self.flank[movers], self.between[movers] = anchor, flank, between
+        self.goal[movers] = slot - held
+        self.home[movers] = positions[movers] - held
         self.elapsed[movers] = 0
 
     def stop(self, modules: np.ndarray) -> None:
@@ -123,7 +129,7 @@ class Moves:
         if movers.size == 0:
             return movers, movers, np.zeros((0, 2))
         there, thrust, completed, abandoned = _advance(
-            movers, self.anchor, self.flank, self.goal, self.home, self.returning, self.elapsed,
+            movers, self.anchor, self.flank, self.between, self.goal, self.home, self.returning, self.elapsed,
             positions, velocities, self.drive.thrust, self.drive.contact, self.timeout)
         self.completed += completed
         self.abandoned += abandoned
@@ -131,13 +137,14 @@ class Moves:
 
 
 @numba.njit(cache=True)
-def _advance(movers, anchor, flank, goal, home, returning, elapsed, positions, velocities,
+def _advance(movers, anchor, flank, between, goal, home, returning, elapsed, positions, velocities,
              thrust, contact, timeout):
     """`Moves.advance` for every mover, updating `returning` and `elapsed` in place.
 
     An arc move aims at a waypoint at most ARC_LEAD ahead on the circle round its pivot; a
     flanked move or a return drives straight at its goal (the squeeze goes through the
-    flankers' gap). The slot is held where it was, relative to the anchor, when the move began.
+    flankers' gap). The slot is held where it was, relative to the anchor (or the midpoint of
+    anchor and flank), when the move began.
     """
     m = movers.size
     there = np.zeros(m, dtype=np.bool_)
@@ -146,10 +153,12 @@ def _advance(movers, anchor, flank, goal, home, returning, elapsed, positions, v
     for k in range(m):
         i = movers[k]
         held = positions[anchor[i]]
+        if between[i]:
+            held = 0.5 * (held + positions[flank[i]])
         if returning[i]:
             target = held + home[i]
         else:
-            target = held + contact * np.array([np.cos(goal[i]), np.sin(goal[i])])
+            target = held + goal[i]
         off = positions[i] - target
         speed = np.sqrt(velocities[i, 0] ** 2 + velocities[i, 1] ** 2)
         if np.sqrt(off[0] ** 2 + off[1] ** 2) < ARRIVAL * contact and speed < SETTLED * thrust:

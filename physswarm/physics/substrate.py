@@ -251,7 +251,8 @@ class PhysicsSubstrate:
         self.bonds.add(np.concatenate([np.stack([movers, pivot], 1),
                                        np.stack([movers, flank], 1)[flank >= 0]]))
         self.bonds.release(movers, keep_partner=keep)
-        self.moves.start(movers, self.sensed.anchor[movers, faces], flank,
+        anchor = self.sensed.anchor[movers, faces]
+        self.moves.start(movers, anchor, flank, (flank >= 0) & (anchor == pivot),
                          self.sensed.slots[movers, faces], self.positions)
 
     def command_move(self, module: int, face: int) -> bool:
