@@ -234,6 +234,35 @@ def test_a_ring_the_guard_holds_moves_on(n):
     assert crossed >= 3
 
 
+# Where the 17 modules of `light` with R = 2, seed 1, stood at control step 700 before the fix
+# of issue 13 (main at 19a3530), all active: the last move had been at step 455, 11 of them
+# had two neighbours on faces not side by side (a bridge the guard holds) and the other 6 only
+# a gap face between unlinked neighbours, whose slot the module itself or the far side of
+# its ring crowded.
+FROZEN_17 = np.array([
+    [62.4062, 46.9145], [59.3257, 45.2226], [60.6994, 43.1109], [62.3802, 45.9149],
+    [62.3988, 44.3522], [62.5106, 43.3585], [59.1310, 44.2418], [60.5426, 44.0985],
+    [61.4407, 45.5721], [60.0476, 45.9146], [60.9105, 46.4200], [61.4649, 47.2522],
+    [61.4233, 44.5723], [63.3721, 45.7883], [61.6599, 42.8329], [59.7657, 43.4690],
+    [63.2973, 44.7911]])
+
+
+def test_a_group_of_17_that_froze_moves_on():
+    """From where the group of 17 froze, as a group in the light world: before the fix no
+    module had an allowed face and 50 control steps completed no move (seeds 0-2); now modules
+    have allowed faces, and steps complete moves with the group staying one."""
+    world = worlds.load("light", ["R=2"])
+    for seed in (0, 1, 2):
+        sub = PhysicsSubstrate(world, _controller(world), np.random.default_rng(0),
+                               layout=(FROZEN_17, np.ones(len(FROZEN_17), bool)))
+        assert allowed_targets(sub.view(np.arange(len(FROZEN_17)))).any()
+        rng = np.random.default_rng(seed)
+        for step in range(1, 21):
+            sub.step(rng)
+        assert sub.moves.completed >= 20
+        assert len(metrics.group_sizes(sub.snapshot(20))) == 1
+
+
 def test_movers_start_two_faces_apart():
     world = worlds.load("light")
     rng = np.random.default_rng(5)
