@@ -100,9 +100,9 @@ def test_p0_spreads_more_than_p8_in_the_light():
 
 def test_a_group_of_17_reaches_the_light_as_one():
     """R = 2 (17 modules, the paper's smallest group in Table 1), full size, 3000 control steps
-    at most. Such a group opens into rings that no module could leave or fill, and froze; the
-    median bound is about twice the R = 3 median on disks (README). A run that reaches the light
-    never stood still for 100 steps on the way."""
+    at most. Such a group opens into rings that no module could leave or fill, and froze (none
+    of seeds 1-5 got there before the fix); the median bound is about twice the R = 3 median on
+    disks (README). A run that reaches the light never stood still for 100 steps on the way."""
     steps = []
     for seed in SEEDS:
         s = _run("light", ["R=2"], seed, steps=3000)[0].summary
@@ -110,7 +110,7 @@ def test_a_group_of_17_reaches_the_light_as_one():
             steps.append(s["steps_to_light"])
             assert s["longest_stall"] < 100
     assert len(steps) >= 4
-    assert np.median(steps) <= 2000
+    assert np.median(steps) <= 1700
 
 
 # Reduced walls: the wall 14 cells from the start instead of 36, the light 14 cells beyond it.
