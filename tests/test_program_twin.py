@@ -254,12 +254,13 @@ def test_physics_refuses_lattice_only_program_behaviours(override):
         make_substrate("physics", world, np.random.default_rng(0))
 
 
-# sha256 of metrics.csv from main before these keys existed (seed 3; with the imperfect-hardware
-# `failed` column, all 0: without it the same files hash to a28dfba3... and a48eb329..., as main
-# gave before that column), so that every key off is shown to give the same bytes.
+# sha256 of metrics.csv from main before these keys existed (seed 3), so that every key off is
+# shown to give the same bytes. Main's metrics later gained the columns `failed` (all 0 here)
+# and `steps_since_move`; without them these files hash to a28dfba3... and a48eb329..., as
+# main's did before.
 MAIN_METRICS = {
-    ("light", 100): "770cb4e4ef32d06ec7f83f92c921bf3c4ad846b301b01dc41e7fa4bf59703360",
-    ("growth", 60): "36cade838b336ec096a816b819a84b202228d7e7e7cb623c4792e17870bae7ab",
+    ("light", 100): "c38e036b2a6821706fbce763b4153de1fb0688afabddf18f7a8f3b61e6cd8ccc",
+    ("growth", 60): "cb414c192ffe149343bfdf87bc73481f0913cb743210f9c3cf54f0c09670e5f5",
 }
 
 
