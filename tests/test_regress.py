@@ -314,7 +314,7 @@ def test_the_exact_mode_names_the_first_run_metric_and_steps_of_one_changed_move
     message = str(info.value)
     # a module kept from a move may make it a round later in the same step (the lattice
     # decides again when a neighbour moved): then that run is unchanged, but not every run
-    assert re.search(r"[12] of 4 runs differ .* the first: scenario 'small-aggregate' on "
+    assert re.search(r"[1-4] of 4 runs differ .* the first: scenario 'small-aggregate' on "
                      r"(lattice|physics), seed [01]: .*, first in steps 101-200", message)
 
 

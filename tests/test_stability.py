@@ -110,11 +110,13 @@ def test_a_bond_latched_as_the_moves_end_is_counted_in_the_settling():
     with pytest.raises(worlds.WorldError, match="take 15 substeps to settle"):
         worlds.validate({**base, **physics})
     world = worlds.World("drawn", {**worlds.validate(base).params, **physics})
-    rng = np.random.default_rng(0)
+    # seed 9: of seeds 0-11, the one whose strike comes within 20 steps on the physics since
+    # the gap-filling slots of issue 13 (at step 10); none of them breaks with settle = 15
+    rng = np.random.default_rng(9)
     sub = PhysicsSubstrate(world, TuringController(world.params), rng)
     sub.settle = 6
     checker = invariants.checker(sub)
     with pytest.raises(invariants.Violation, match="'overlap'"):
-        for step in range(1, 7):
+        for step in range(1, 21):
             sub.step(rng)
             checker.check(step)
