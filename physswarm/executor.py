@@ -133,12 +133,22 @@ def _on_dask(todo, address: str, media):
                          "pip install \"physswarm[cluster]\"") from None
     client = Client(address)
     try:
+        client.run(_without_profiler)
         futures = {client.submit(execute_key, key, media, pure=False): key for key in todo}
         for future in as_completed(list(futures)):
             yield futures[future], future.result()
     finally:
         client.cancel(list(futures))
         client.close()
+
+
+def _without_profiler(dask_worker) -> None:
+    """Stops a Dask worker's statistical profiler: every 10 ms it walks the running task's stack
+    holding the GIL, a cost to a pure-Python run for a profile physswarm never reads."""
+    for name in ("profile", "profile-cycle"):
+        callback = dask_worker.periodic_callbacks.pop(name, None)
+        if callback is not None:
+            callback.stop()
 
 
 class _Progress:

@@ -32,7 +32,11 @@ def quick(repeats: int) -> None:
     text, path = claims.read()
     battery = Battery(text, path, ("lattice", "physics"), True, None)
     print(f"quick battery: {len(set(battery.keys()))} runs")
+    import dask
     from dask.distributed import LocalCluster
+
+    # as the README advises for a cluster's workers: their statistical profiler off
+    dask.config.set({"distributed.worker.profile.enabled": False})
 
     results: dict[str, list[float]] = {"1 worker": [], "2 workers": [], "Dask, 2 workers": []}
     with tempfile.TemporaryDirectory() as scratch:
