@@ -137,8 +137,11 @@ def draw(rows: list[dict], imperfection: str, out: Path) -> Path:
     lines = dict.fromkeys((r["world"], r["substrate"]) for r in rows)
     for i, (world, substrate) in enumerate(lines):
         mine = [r for r in rows if (r["world"], r["substrate"]) == (world, substrate)]
-        style = dict(color=f"C{i % 10}", marker="o" if substrate == "lattice" else "s",
-                     ls="-" if substrate == "physics" else "--", label=f"{world} ({substrate})")
+        # physics: wide hollow squares under the lattice's small dots on a dashed line, so
+        # where the two substrates give the same value both stay visible
+        style = (dict(marker="s", ms=9, mfc="none", ls="-", lw=2.2, zorder=2)
+                 if substrate == "physics" else dict(marker="o", ms=4, ls="--", lw=1, zorder=3))
+        style.update(color=f"C{i % 10}", label=f"{world} ({substrate})")
         for ax, (column, _) in zip(axes, panels):
             points = [(r["level"], r[column]) for r in mine if r[column] != ""]
             if points:
