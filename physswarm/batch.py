@@ -61,46 +61,59 @@ def parse_seeds(text: str) -> list[int]:
     return seeds
 
 
-def parse_substrates(text: str) -> list[str]:
+#: What a sweep can run on: the simulated substrates, and the published program
+#: (`physswarm.twin`) where a program file is given.
+SWEEP_SUBSTRATES = (*SUBSTRATES, "program")
+
+
+def parse_substrates(text: str, allowed: tuple[str, ...] = SUBSTRATES) -> list[str]:
     """``lattice,physics`` -> ["lattice", "physics"]."""
     names = [name.strip() for name in text.split(",")]
     for name in names:
-        if name not in SUBSTRATES:
-            raise worlds.WorldError(f"--substrate '{name}' is not one of {', '.join(SUBSTRATES)}")
+        if name not in allowed:
+            raise worlds.WorldError(f"--substrate '{name}' is not one of {', '.join(allowed)}")
     return names
 
 
 def plan(world_name: str, grid: dict[str, list], seeds: list[int], substrates=("lattice",),
-         steps: int | None = None, overrides=()) -> list[RunKey]:
+         steps: int | None = None, overrides=(), program: Path | None = None) -> list[RunKey]:
     """The run key of every grid point, substrate and seed; every combination is validated
-    before anything runs, so bad input runs nothing."""
+    before anything runs, so bad input runs nothing. The "program" substrate runs the
+    published program's file `program` (`physswarm.twin.program`)."""
     if steps is not None and "steps" in grid:
         raise worlds.WorldError("give 'steps' either in --grid or as --steps, not both")
-    points = itertools.product(*grid.values())
-    plans = [worlds.load(world_name, [*overrides, *(f"{k}={worlds.toml_value(v)}"
-                                                    for k, v in zip(grid, p))])
-             for p in points]
-    return [RunKey.of(world, substrate, seed, steps=steps)
-            for world in plans for substrate in substrates for seed in seeds]
+    if ("program" in substrates) != (program is not None):
+        raise worlds.WorldError("--substrate program needs --program PROGRAM.js, and "
+                                "--program needs --substrate program")
+    points = [[*overrides, *(f"{k}={worlds.toml_value(v)}" for k, v in zip(grid, p))]
+              for p in itertools.product(*grid.values())]
+    plans = [(worlds.load(world_name, sets), sets) for sets in points]
+    if program is not None:
+        from physswarm.twin.program import check_runnable
+
+        check_runnable(program, plans)
+    return [RunKey.of(world, substrate, seed, steps=steps,
+                      program=program if substrate == "program" else None)
+            for world, _ in plans for substrate in substrates for seed in seeds]
 
 
 def sweep(world_name: str, grid: dict[str, list], seeds: list[int], out: Path,
           substrates=("lattice",), steps: int | None = None, overrides=(),
           store: Store | None = None, executor: Executor = Executor(),
-          progress: bool | None = None) -> list[dict]:
+          progress: bool | None = None, program: Path | None = None) -> list[dict]:
     """Run every grid point on every substrate for every seed (those not already in the
     store), then write one CSV row per run to `out`, labelled with the values it ran with.
 
     Raises `BatchInterrupted` if stopped; the finished runs stay in the store and a rerun of
     the same sweep runs only the others."""
-    keys = plan(world_name, grid, seeds, substrates, steps, overrides)
+    keys = plan(world_name, grid, seeds, substrates, steps, overrides, program)
     store = store or Store()
     execute(keys, store, executor, progress=progress, label=f"sweep {world_name}")
     rows = []
     for key in keys:
         summary = store.get(key).summary
         rows.append({**{k: key.params[k] for k in grid}, "substrate": key.substrate,
-                     "seed": key.seed, **{f: summary[f] for f in FIELDS}})
+                     "seed": key.seed, **{f: summary.get(f) for f in FIELDS}})
     buffer = io.StringIO()
     writer = csv.DictWriter(buffer, fieldnames=[*grid, "substrate", "seed", *FIELDS],
                             lineterminator="\n")

@@ -38,9 +38,14 @@ class ClaimError(ValueError):
     """A claims file that cannot be used (one line naming the claim and the key)."""
 
 
-def paper_claims() -> Path:
-    """The claims file shipped with physswarm."""
-    return Path(str(resources.files("physswarm.worlds") / "claims" / "paper.toml"))
+#: The claims files shipped with physswarm, by name: the paper's, and the published program's
+#: behaviours one by one (lattice only).
+BUNDLED_CLAIMS = ("paper", "program")
+
+
+def bundled_claims(name: str = "paper") -> Path:
+    """A claims file shipped with physswarm."""
+    return Path(str(resources.files("physswarm.worlds") / "claims" / f"{name}.toml"))
 
 
 @dataclass(frozen=True)
@@ -104,8 +109,9 @@ def metric_value(run, metric: str) -> float:
 
 
 def read(path: Path | str | None = None) -> tuple[str, str]:
-    """(text, path) of a claims file (default: the paper's)."""
-    path = Path(path) if path is not None else paper_claims()
+    """(text, path) of a claims file or a bundled one by name (default: the paper's)."""
+    path = bundled_claims(str(path or "paper")) if path is None or str(path) in BUNDLED_CLAIMS \
+        else Path(path)
     try:
         return path.read_text(), str(path)
     except (OSError, UnicodeDecodeError) as exc:

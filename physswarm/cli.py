@@ -11,6 +11,7 @@
                         [--out PNG]
     physswarm sweep WORLD --grid KEY=V1,V2,... [--seeds 0-4] [--substrate lattice,physics]
                         [--controller NAME] [--steps N] [--set KEY=VALUE ...] --out FILE.csv
+                        [--program PROGRAM.js (with --substrate program)]
     physswarm regress record [--controller NAME] [--suite quick|full|FILE] [--seeds N]
                         [--substrate lattice,physics] --out BASELINE.json
     physswarm regress check --baseline BASELINE.json [--controller NAME] [--same-seeds]
@@ -19,7 +20,9 @@
                         [--substrate lattice,physics] [--seeds 0-4] [--steps CAP]
                         [--set KEY=VALUE ...] --out DIR
     physswarm worlds [--keys [--controller NAME]]
-    physswarm program PROGRAM.js WORLD [--seeds 1-5] [--set KEY=VALUE ...] --out FILE.csv
+    physswarm program PROGRAM.js WORLD [--seeds 1-5] [--grid KEY=V1,...] [--set KEY=VALUE ...]
+                        --out FILE.csv
+    physswarm twin [PROGRAM.js] [--ablation] [--rows FILE] [--seeds 0-9] --out DIR
 
 Bad input exits with status 2 and one line naming the offending key or value, before anything
 is written; so does a file that cannot be read or written, naming its path. A run stopped by a
@@ -100,6 +103,8 @@ def build_parser() -> argparse.ArgumentParser:
     p_sweep.add_argument("--steps", type=_whole("--steps", 1))
     p_sweep.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE")
     p_sweep.add_argument("--out", type=Path, required=True, help="CSV file, one row per run")
+    p_sweep.add_argument("--program", type=Path, metavar="PROGRAM.js",
+                         help="with --substrate program: a copy of the published program")
     _add_executor_options(p_sweep)
 
     p_robust = sub.add_parser("robustness", help="sweep one hardware imperfection over levels "
@@ -129,7 +134,9 @@ def build_parser() -> argparse.ArgumentParser:
     p_validate.add_argument("--substrate", default="lattice,physics", metavar="NAME[,NAME]",
                             help="substrate(s) (default lattice,physics)")
     p_validate.add_argument("--claims", type=Path, metavar="FILE",
-                            help="claims file (default: the paper's, worlds/claims/paper.toml)")
+                            help="claims file, or a bundled one: paper (the default, "
+                                 "worlds/claims/paper.toml) or program (its behaviours one by "
+                                 "one, lattice only)")
     p_validate.add_argument("--no-videos", action="store_true",
                             help="no videos or panels in the report (the runs only)")
     p_validate.add_argument("--out", type=Path, required=True, help="report folder")
@@ -170,9 +177,26 @@ def build_parser() -> argparse.ArgumentParser:
                            help="a copy of cell_robot2024Project4Final.js (not shipped here)")
     p_program.add_argument("world")
     p_program.add_argument("--seeds", default="1-5", help="seed range or list (default 1-5)")
+    p_program.add_argument("--grid", action="append", default=[], metavar="KEY=V1,V2,...",
+                           help="sweep a world key the program has over values")
     p_program.add_argument("--set", dest="overrides", action="append", default=[],
                            metavar="KEY=VALUE", help="override a world key the program has")
     p_program.add_argument("--out", type=Path, required=True, help="CSV file, one row per run")
+    _add_executor_options(p_program)
+
+    p_twin = sub.add_parser("twin", help="compare the published program with the lattice "
+                                         "running its behaviours (compat = \"program\")")
+    p_twin.add_argument("program", type=Path, metavar="PROGRAM.js", nargs="?",
+                        help="a copy of cell_robot2024Project4Final.js (not shipped here)")
+    p_twin.add_argument("--ablation", action="store_true",
+                        help="run the ablation of the program's behaviours on the lattice")
+    p_twin.add_argument("--rows", type=Path, metavar="FILE",
+                        help="rows file (default: worlds/twin/rows.toml)")
+    p_twin.add_argument("--seeds", help="seed range or list (default: 0 to the rows file's "
+                                        "seeds - 1, as the claim battery's)")
+    p_twin.add_argument("--out", type=Path, required=True,
+                        help="folder for twin.csv and twin.md")
+    _add_executor_options(p_twin)
 
     p_worlds = sub.add_parser("worlds", help="list the bundled worlds")
     p_worlds.add_argument("--keys", action="store_true", help="list every world key instead")
@@ -257,7 +281,7 @@ def cmd_validate(args) -> int:
     text, path = claims.read(args.claims)
     substrates = tuple(batch.parse_substrates(args.substrate))
     battery = validate.Battery(text, path, substrates, args.quick, args.seeds)
-    battery.claims()  # a malformed claims file is an error before anything runs
+    battery.check()  # a malformed claims file is an error before anything runs
     store, executor = _executor(args)
     _report_folder(args.out)
     media = None
@@ -326,12 +350,13 @@ def cmd_sweep(args) -> int:
 
     grid = batch.parse_grid(args.grid)
     seeds = batch.parse_seeds(args.seeds)
-    substrates = batch.parse_substrates(args.substrate)
+    substrates = batch.parse_substrates(args.substrate, batch.SWEEP_SUBSTRATES)
     if args.out.is_dir():
         raise UsageError(f"--out '{args.out}' is a folder: give a CSV file")
     store, executor = _executor(args)
     rows = batch.sweep(args.world, grid, seeds, args.out, substrates=substrates, steps=args.steps,
-                       overrides=_overrides(args), store=store, executor=executor)
+                       overrides=_overrides(args), store=store, executor=executor,
+                       program=args.program)
     print(batch.table(rows, list(grid)))
     print(f"wrote {args.out} (runs in the store '{args.store}')")
     return 0
@@ -385,40 +410,39 @@ def cmd_robustness(args) -> int:
               f"'{args.store}')")
 
 def cmd_program(args) -> int:
-    import csv
-
     from physswarm import batch
-    from physswarm.twin.program import CASE_KEYS, FIXED_BY_PROGRAM, ProgramError, run_program
 
+    grid = batch.parse_grid(args.grid) if args.grid else {}
     seeds = batch.parse_seeds(args.seeds)
-    foreign = [k for k, _ in map(worlds.parse_override, args.overrides) if k not in CASE_KEYS]
-    if foreign:
-        raise UsageError(f"--set {foreign[0]}: the program has no such setting "
-                         f"(it has {', '.join(CASE_KEYS)})")
-    world = worlds.load(args.world, args.overrides)
-    fixed = [k for k in FIXED_BY_PROGRAM
-             if world.params[k] != worlds.schema(world.controller)[k].default]
-    if fixed:
-        raise UsageError(f"world key '{fixed[0]}' = {world.params[fixed[0]]!r}: the program "
-                         f"has it fixed at its default")
     if args.out.is_dir():
         raise UsageError(f"--out '{args.out}' is a folder: give a CSV file")
-    fields = ["world", "seed", "steps_to_light", "program_goal_step", "shape_index_mean",
-              "steps_run", "active_final", "dormant_final"]
-    # one row written per finished run, so that an interrupted batch keeps what it made
-    with open(args.out, "w", newline="") as fh:
-        out = csv.DictWriter(fh, fields, extrasaction="ignore")
-        out.writeheader()
-        for seed in seeds:
-            try:
-                row = {"world": world.name, "seed": seed, **run_program(args.program, world, seed)}
-            except ProgramError as exc:
-                raise UsageError(f"program: {exc}") from None
-            out.writerow(row)
-            fh.flush()
-            print(f"seed {seed}: steps to light {row['steps_to_light']}, "
-                  f"mean shape index {row['shape_index_mean']:.3f}", flush=True)
-    print(f"wrote {args.out}")
+    store, executor = _executor(args)
+    rows = batch.sweep(args.world, grid, seeds, args.out, substrates=("program",),
+                       overrides=args.overrides, store=store, executor=executor,
+                       program=args.program)
+    print(batch.table(rows, list(grid)))
+    print(f"wrote {args.out} (runs in the store '{args.store}')")
+    return 0
+
+
+def cmd_twin(args) -> int:
+    from physswarm import batch
+    from physswarm.twin import compare
+
+    if args.program is None and not args.ablation:
+        raise UsageError("give the program file to compare with, --ablation, or both")
+    rows = compare.load(args.rows)
+    seeds = batch.parse_seeds(args.seeds) if args.seeds else list(range(rows.seeds))
+    _report_folder(args.out)
+    store, executor = _executor(args)
+    if args.program is not None:
+        results = compare.compare(rows, args.program, seeds, args.out, store, executor)
+        print(compare.table(results, rows))
+        print(f"wrote {args.out / 'twin.csv'} and {args.out / 'twin.md'}")
+    if args.ablation:
+        print(compare.ablation_table(compare.ablate(rows, seeds, args.out, store, executor)))
+        print(f"wrote {args.out / 'ablation.csv'} and {args.out / 'ablation.md'}")
+    print(f"(runs in the store '{args.store}')")
     return 0
 
 
@@ -658,6 +682,7 @@ def main(argv: list[str] | None = None) -> int:
     from physswarm.regress import BaselineError
     from physswarm.store import StoreError
     from physswarm.suite import SuiteError
+    from physswarm.twin.program import ProgramError
 
     with stop_on_signals():
         try:
@@ -665,11 +690,11 @@ def main(argv: list[str] | None = None) -> int:
             status = {"run": cmd_run, "sweep": cmd_sweep, "worlds": cmd_worlds, "plot": cmd_plot,
                       "panel": cmd_panel, "validate": cmd_validate, "robustness": cmd_robustness,
                       "report": cmd_report, "regress": cmd_regress,
-                      "program": cmd_program}[args.command](args)
+                      "program": cmd_program, "twin": cmd_twin}[args.command](args)
             sys.stdout.flush()  # here, not at exit, so that a closed pipe is reported
             return status
         except (worlds.WorldError, UsageError, StoreError, ClaimError, SuiteError,
-                BaselineError, ControllerError) as exc:
+                BaselineError, ControllerError, ProgramError) as exc:
             print(f"physswarm: error: {exc}", file=sys.stderr)
             return 2
         except BatchInterrupted as exc:

@@ -13,6 +13,7 @@ from __future__ import annotations
 import json
 import multiprocessing
 import os
+import shutil
 import sys
 import tempfile
 import time
@@ -59,6 +60,10 @@ class BatchInterrupted(Exception):
 
 def execute_key(key: RunKey, media: Media | None = None) -> tuple[str, str, bool, float, str | None]:
     """Run one key: (summary.json text, metrics.csv text, interrupted, seconds, media folder)."""
+    if key.substrate == "program":  # the published program, on Node.js: no media
+        from physswarm.twin import program
+
+        return program.execute(key)
     folder = Path(tempfile.mkdtemp(prefix="physswarm-media-")) if media else None
     observers = media.observers(key, folder) if media else []
     result = run(key.to_world(), substrate=key.substrate, seed=key.seed, progress=False,
@@ -82,6 +87,8 @@ def execute(keys: list[RunKey], store: Store, executor: Executor = Executor(),
         with closing(_results(todo, executor, media)) as results:
             for key, (summary, rows_csv, interrupted, seconds, folder) in results:
                 if interrupted:  # a run stopped by the same signal: not a result
+                    if folder is not None:
+                        shutil.rmtree(folder, ignore_errors=True)
                     # (no signal named: a KeyboardInterrupt raised in code, Ctrl-C's)
                     raise Interrupted(signal_number(json.loads(summary)["signal"] or "SIGINT"))
                 store.put(key, summary, rows_csv, seconds, None if folder is None else Path(folder))

@@ -30,9 +30,13 @@ DEFAULT_STORE = Path("runs") / "store"
 #: The parts of physswarm whose source can change a run's result (not the CLI, drawing, the
 #: executor or the analyses): a change to one of them gives the runs it serves new keys.
 MODEL_SOURCES = ("world.py", "keys.py", "contract.py", "hardware.py", "registry.py", "layout.py",
-                 "hexgrid.py", "light.py", "metrics.py", "run.py", "snapshot.py", "view.py",
-                 "controllers/*.py")
+                 "hexgrid.py", "light.py", "metrics.py", "run.py", "snapshot.py", "view.py")
+#: ... and the bundled controllers (`physswarm.controllers`, wherever the package lives: beside
+#: `physswarm/` in an installed package, at the top of a checkout in an editable one).
 SUBSTRATE_SOURCES = {"lattice": ("lattice.py",), "physics": ("physics/*.py",)}
+#: The published program's runs depend on the harness and on the program's own text (hashed
+#: by content, so a copy elsewhere keys the same runs), not on the model.
+PROGRAM_SOURCES = ("metrics.py", "twin/program.py", "twin/driver.js")
 
 
 class StoreError(OSError):
@@ -40,17 +44,27 @@ class StoreError(OSError):
 
 
 @lru_cache(maxsize=None)
-def code_version(controller: str = registry.DEFAULT_CONTROLLER, substrate: str = "physics") -> str:
+def code_version(controller: str = registry.DEFAULT_CONTROLLER, substrate: str = "physics",
+                 program: str | None = None) -> str:
     """Hash of the source of the model on `substrate`, and of a plug-in controller's module
-    when it is not bundled."""
+    when it is not bundled; on the "program" substrate, of the harness and the `program`."""
     root = Path(physswarm.__file__).parent
-    patterns = (*MODEL_SOURCES, *SUBSTRATE_SOURCES[substrate])
-    files = sorted({f for pattern in patterns for f in root.glob(pattern)})
-    if controller not in registry.BUNDLED:
-        files.append(Path(inspect.getsourcefile(registry.controller_class(controller))))
+    patterns = PROGRAM_SOURCES if substrate == "program" else (*MODEL_SOURCES,
+                                                                *SUBSTRATE_SOURCES[substrate])
+    files = [(str(f.relative_to(root)), f)
+             for f in sorted({f for pattern in patterns for f in root.glob(pattern)})]
+    if substrate != "program":
+        from physswarm import controllers
+
+        files += [(f"controllers/{f.name}", f)
+                  for f in sorted(Path(controllers.__file__).parent.glob("*.py"))]
+    if substrate == "program":  # by content alone: a copy anywhere keys the same runs
+        files.append(("the program", Path(program)))
+    elif controller not in registry.BUNDLED:
+        source = Path(inspect.getsourcefile(registry.controller_class(controller)))
+        files.append((source.name, source))
     digest = hashlib.sha256()
-    for path in files:
-        name = path.relative_to(root) if path.is_relative_to(root) else path.name
+    for name, path in files:
         digest.update(f"{name}\n".encode())
         digest.update(path.read_bytes())
     return digest.hexdigest()[:16]
@@ -59,25 +73,31 @@ def code_version(controller: str = registry.DEFAULT_CONTROLLER, substrate: str =
 @dataclass(frozen=True)
 class RunKey:
     """What a run is a function of. `params` are the world's resolved keys, with `steps` and
-    `stop_at_light` those the run uses."""
+    `stop_at_light` those the run uses. A run of the published program (substrate "program")
+    also names the file it runs; the file's content is in `code`, so its path is not part of
+    the digest."""
 
     world: str
     params_json: str  # canonical JSON of the params (a dict is not hashable)
     substrate: str
     seed: int
     code: str
+    program: str | None = None
 
     @classmethod
     def of(cls, world: World, substrate: str, seed: int, steps: int | None = None,
-           stop_at_light: bool | None = None) -> "RunKey":
+           stop_at_light: bool | None = None, program: Path | str | None = None) -> "RunKey":
         params = dict(world.params)
         if steps is not None:
             params["steps"] = steps
         if stop_at_light is not None:
             params["stop_at_light"] = stop_at_light
+        if (substrate == "program") != (program is not None):
+            raise ValueError("a program file is given for, and only for, the 'program' substrate")
+        program = None if program is None else str(Path(program).resolve())
         return cls(world=world.name, params_json=json.dumps(params, sort_keys=True),
                    substrate=substrate, seed=seed,
-                   code=code_version(params["controller"], substrate))
+                   code=code_version(params["controller"], substrate, program), program=program)
 
     @property
     def params(self) -> dict:
@@ -87,12 +107,15 @@ class RunKey:
         return World(self.world, self.params)
 
     def as_dict(self) -> dict:
-        return {"world": self.world, "params": self.params, "substrate": self.substrate,
-                "seed": self.seed, "code": self.code}
+        named = {"world": self.world, "params": self.params, "substrate": self.substrate,
+                 "seed": self.seed, "code": self.code}
+        return named if self.program is None else {**named, "program": self.program}
 
     @property
     def digest(self) -> str:
-        text = json.dumps(self.as_dict(), sort_keys=True)
+        what = self.as_dict()
+        what.pop("program", None)
+        text = json.dumps(what, sort_keys=True)
         return hashlib.sha256(text.encode()).hexdigest()[:24]
 
 
@@ -138,6 +161,7 @@ class Store:
             if media is not None:
                 for item in sorted(media.iterdir()):
                     shutil.move(str(item), tmp / item.name)
+                media.rmdir()
             final.parent.mkdir(parents=True, exist_ok=True)
             if final.exists():  # a rerun for its media, or the same run finished elsewhere
                 shutil.rmtree(final)
@@ -169,7 +193,7 @@ class Store:
         for folder in sorted((self.root / "runs").glob("*/key.json")):
             d = json.loads(folder.read_text())
             found.append(RunKey(d["world"], json.dumps(d["params"], sort_keys=True),
-                                d["substrate"], d["seed"], d["code"]))
+                                d["substrate"], d["seed"], d["code"], d.get("program")))
         return found
 
 

@@ -21,6 +21,7 @@ import numpy as np
 
 from physswarm import claims as claimlib
 from physswarm import verdicts
+from physswarm import world as worlds
 from physswarm.executor import Executor, Media, execute
 from physswarm.files import write_atomic
 from physswarm.store import RunKey, Store
@@ -41,6 +42,17 @@ class Battery:
     def claims(self) -> list[claimlib.Claim]:
         every = claimlib.loads(self.claims_text, self.claims_path)
         return [c for c in every if c.quick] if self.quick else every
+
+    def check(self) -> None:
+        """A malformed claims file, or a claim that cannot run on one of the substrates (a
+        lattice-only key on disks), is a one-line `ClaimError` before anything runs."""
+        for claim in self.claims():
+            for sample in claim.samples:
+                refused = worlds.lattice_only_keys_set(sample.world)
+                if refused and "physics" in self.substrates:
+                    raise claimlib.ClaimError(
+                        f"claim '{claim.id}': world key '{refused[0]}' has no meaning on the "
+                        f"physics substrate (run this claims file with --substrate lattice)")
 
     def seed_list(self, claim: claimlib.Claim) -> list[int]:
         return claim.seed_list(self.quick, self.seeds)

@@ -365,3 +365,114 @@ def test_harness_refuses_a_program_without_the_marked_lines(tmp_path, node):
     program.write_text(STAND_IN.replace("var xxx =80;", "var xxx = 81;"))
     with pytest.raises(ProgramError, match="start x"):
         run_program(program, worlds.load("light"), seed=1)
+
+
+# --- the program's runs in the run store and the twin comparison ---------------------------
+
+
+def test_program_runs_go_through_the_store_keyed_by_the_programs_content(tmp_path, node):
+    from physswarm import batch
+    from physswarm.executor import Executor, execute
+    from physswarm.store import Store
+
+    program = tmp_path / "stand_in.js"
+    program.write_text(STAND_IN)
+    copy = tmp_path / "elsewhere" / "copy.js"
+    copy.parent.mkdir()
+    copy.write_text(STAND_IN)
+    changed = tmp_path / "changed.js"
+    changed.write_text(STAND_IN.replace("iterate == 4", "iterate == 5"))
+    store = Store(tmp_path / "store")
+    rows = batch.sweep("light", {"p": [2, 3]}, [1, 2], tmp_path / "runs.csv", ("program",),
+                       store=store, executor=Executor(workers=1), program=program)
+    assert [(r["p"], r["seed"], r["steps_to_light"]) for r in rows] == [
+        (2, 1, 3), (2, 2, 3), (3, 1, 3), (3, 2, 3)]
+    keys = batch.plan("light", {"p": [2, 3]}, [1, 2], ("program",), program=program)
+    again = batch.plan("light", {"p": [2, 3]}, [1, 2], ("program",), program=copy)
+    other = batch.plan("light", {"p": [2, 3]}, [1, 2], ("program",), program=changed)
+    assert [k.digest for k in keys] == [k.digest for k in again]  # the same text elsewhere
+    assert not {k.digest for k in keys} & {k.digest for k in other}
+    assert execute(again, store, Executor(workers=1), progress=False) == 0
+    stored = store.get(keys[0])
+    assert [r["step"] for r in stored.rows] == [1, 2, 3, 4]
+    assert [r["light_reached"] for r in stored.rows] == [0, 0, 1, 1]
+    assert stored.summary["substrate"] == "program" and stored.summary["modules_initial"] == 7
+
+
+def test_program_substrate_needs_a_program_and_a_world_it_has_lines_for(tmp_path, node):
+    from physswarm import batch
+
+    program = tmp_path / "stand_in.js"
+    program.write_text(STAND_IN)
+    with pytest.raises(worlds.WorldError, match="needs --program"):
+        batch.plan("light", {}, [1], ("program",))
+    with pytest.raises(worlds.WorldError, match="--set w: the program has no such setting"):
+        batch.plan("light", {}, [1], ("program",), overrides=["w=0.3"], program=program)
+    with pytest.raises(worlds.WorldError, match="does not exist"):
+        batch.plan("light", {}, [1], ("program",), program=tmp_path / "missing.js")
+
+
+def test_twin_compares_medians_side_by_side(tmp_path, node):
+    from physswarm.store import Store
+    from physswarm.twin import compare
+
+    program = tmp_path / "stand_in.js"
+    program.write_text(STAND_IN)
+    rows_file = tmp_path / "rows.toml"
+    rows_file.write_text('[defaults]\nseeds = 2\nsteps_tolerance = 0.5\n'
+                         '[[row]]\nname = "short"\nworld = "light"\nset = { steps = 4 }\n'
+                         '[[row]]\nname = "shorter"\nworld = "light"\nset = { steps = 2 }\n')
+    rows = compare.load(rows_file)
+    results = compare.compare(rows, program, [1, 2], tmp_path / "out", Store(tmp_path / "s"),
+                              progress=False)
+    # the stand-in reaches its goal after 3 steps; the lattice's group is far from the light
+    # and runs all its steps: 4/3 is within 50%, 2 steps against the program's 2 as well
+    short, shorter = results
+    assert (short["program_steps"], short["lattice_steps"], short["lattice_reached"]) == (3, 4, 0)
+    assert short["ratio"] == pytest.approx(4 / 3) and shorter["program_steps"] == 2
+    table = (tmp_path / "out" / "twin.md").read_text()
+    assert "| short | 3 [3-3] | 4 [4-4] | 1.333 |" in table
+    assert (tmp_path / "out" / "twin.csv").read_text().startswith("row,seeds,program_steps")
+
+
+@pytest.mark.parametrize("text, message", [
+    ('[[row]]\nname = "a"\nworld = "light"\nset = { nonsense = 1 }\n', "row 'a', key 'set'"),
+    ('[[row]]\nname = "a"\n', "row 'a', key 'world': missing"),
+    ('[[row]]\nname = "a"\nworld = "light"\ncolour = 1\n', "row 'a', key 'colour'"),
+    ('[defaults]\nseeds = 0\n[[row]]\nname = "a"\nworld = "light"\n', "'seeds'"),
+    ('[[row]]\nname = "a"\nworld = "light"\n[[row]]\nname = "a"\nworld = "light"\n',
+     "row 'a': the name is used twice"),
+])
+def test_a_malformed_rows_file_is_one_line_naming_the_row_and_key(tmp_path, text, message):
+    from physswarm.twin import compare
+
+    rows_file = tmp_path / "rows.toml"
+    rows_file.write_text(text)
+    with pytest.raises(worlds.WorldError, match=message) as caught:
+        compare.load(rows_file)
+    assert "\n" not in str(caught.value)
+
+
+def test_the_bundled_rows_are_the_issues_seventeen():
+    from physswarm.twin import compare
+
+    rows = compare.load()
+    assert len(rows.rows) == 17 and rows.seeds == 10
+    assert {r.world_name for r in rows.rows} == {"light", "wall_gap3", "wall_gap5"}
+
+
+def test_the_ablation_switches_each_behaviour_alone_and_all_but_one():
+    from physswarm.twin import compare
+
+    configurations = dict(compare.configurations())
+    assert len(configurations) == 2 + 2 * len(PROGRAM_KEYS)
+    clean = worlds.load("light").params
+    for key, value in PROGRAM_KEYS.items():
+        alone = worlds.load("light", configurations[f"{key} alone"]).params
+        assert {k for k in PROGRAM_KEYS if alone[k] != clean[k]} == {key}
+        assert alone[key] == value
+        but = worlds.load("light", configurations[f"all but {key}"]).params
+        assert {k for k in PROGRAM_KEYS if but[k] == clean[k]} == {key}
+    everything = worlds.load("light", configurations["all"]).params
+    assert all(everything[k] == v for k, v in PROGRAM_KEYS.items())
+    assert worlds.load("light", configurations["none"]).params == clean

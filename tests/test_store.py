@@ -42,13 +42,15 @@ def test_a_key_names_everything_that_determines_the_result():
 
 def test_the_code_version_follows_the_model_source(tmp_path, monkeypatch):
     import physswarm
+    from physswarm import controllers
 
     root = tmp_path / "physswarm"
     (root / "physics").mkdir(parents=True)
-    (root / "controllers").mkdir()
+    (tmp_path / "controllers").mkdir()  # beside the package, as in a checkout
     (root / "lattice.py").write_text("A = 1\n")
     (root / "physics" / "space.py").write_text("B = 1\n")
     monkeypatch.setattr(physswarm, "__file__", str(root / "__init__.py"))
+    monkeypatch.setattr(controllers, "__file__", str(tmp_path / "controllers" / "__init__.py"))
 
     def versions():
         stores.code_version.cache_clear()
@@ -62,7 +64,7 @@ def test_the_code_version_follows_the_model_source(tmp_path, monkeypatch):
         assert versions()[0] != lattice and versions()[1] == physics
         (root / "physics" / "space.py").write_text("B = 2\n")
         assert versions()[1] != physics
-        (root / "controllers" / "turing.py").write_text("C = 1\n")
+        (tmp_path / "controllers" / "turing.py").write_text("C = 1\n")
         assert all(a != b for a, b in zip(versions(), (lattice, physics)))  # both substrates
     finally:
         stores.code_version.cache_clear()
@@ -159,3 +161,23 @@ def test_repeated_grid_keys_and_steps_twice_are_errors():
         batch.parse_grid(["p=0,8", "p=4"])
     with pytest.raises(worlds.WorldError, match="'steps' either in --grid or as --steps"):
         batch.plan("light", {"steps": [1, 2]}, [0], steps=5)
+
+
+def _note_folder(key, folder):
+    (folder / "note.txt").write_text(f"seed {key.seed}\n")
+    return []
+
+
+def test_media_move_into_the_run_and_leave_no_temporary_folder(tmp_path, monkeypatch):
+    import tempfile
+
+    from physswarm.executor import Media
+
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path / "tmp"))
+    (tmp_path / "tmp").mkdir()
+    store = Store(tmp_path / "store")
+    keys = _keys(seeds=(3,), substrates=("lattice",), steps=3)
+    execute(keys, store, Executor(workers=1), media=Media(("note.txt",), _note_folder),
+            progress=False)
+    assert (store.folder(keys[0]) / "note.txt").read_text() == "seed 3\n"
+    assert list((tmp_path / "tmp").iterdir()) == []

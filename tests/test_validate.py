@@ -256,3 +256,13 @@ def test_the_report_opens_in_a_browser_with_every_image_and_video_playing(small_
     pixels = imread(shot)[..., :3]
     assert pixels.std() > 0.05  # not a blank page
     assert (pixels.mean(axis=2) < 0.5).mean() > 0.005  # text and figures drawn on it
+
+
+def test_the_program_claims_load_and_are_refused_on_disks_before_anything_runs(tmp_path, capsys):
+    program = claims.load("program")  # bundled, by name
+    assert len(program) == 13 and {c.source for c in program} == {"program"}
+    assert cli.main(["validate", "--claims", "program", "--out",
+                     str(tmp_path / "report"), "--store", str(tmp_path / "store")]) == 2
+    err = capsys.readouterr().err
+    assert "claim 'program-slower': world key 'compat'" in err and err.count("\n") == 1
+    assert not (tmp_path / "report").exists() and not (tmp_path / "store").exists()

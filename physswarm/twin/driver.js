@@ -6,9 +6,10 @@
 // canvas and the page it draws on, seeds Math.random, sets the case's parameters on the
 // program's own marked lines (the ones its author edits by hand) and calls its step function,
 // nextGeneration(), until the light is reached or `steps` have run. Prints one JSON object:
-// the program's goal step and, per step, the active and dormant module counts and its raw
-// shape figure (CalShape). A parameter line that is not found is an error naming it: a
-// different version of the program is refused rather than run with the wrong case.
+// the program's goal step, the active modules at the start and, per step, the active and
+// dormant module counts and its raw shape figure (CalShape). A parameter line that is not
+// found is an error naming it: a different version of the program is refused rather than run
+// with the wrong case.
 "use strict";
 const fs = require("fs");
 const vm = require("vm");
@@ -115,6 +116,7 @@ const centroidX = vm.runInThisContext(`(function () {
   for (let i = 1; i <= meshNum; i++) for (let j = 1; j <= meshNum; j++)
     if (cells[i][j][2] > 0) { n++; sum += cells_x[i][j] / cellSize; }
   return n ? sum / n : null; })`);
+const activeInitial = count(2);
 const active = [], dormant = [], shapeRaw = [], centroid = [centroidX()];
 let goalStep = null;
 for (let t = 1; t <= config.steps; t++) {
@@ -126,4 +128,4 @@ for (let t = 1; t <= config.steps; t++) {
   centroid.push(centroidX());
   if (goal === 1) { goalStep = step; if (config.stop_at_light) break; }
 }
-process.stdout.write(JSON.stringify({ goal_step: goalStep, active, dormant, shape_raw: shapeRaw, centroid_x: centroid }) + "\n");
+process.stdout.write(JSON.stringify({ goal_step: goalStep, active_initial: activeInitial, active, dormant, shape_raw: shapeRaw, centroid_x: centroid }) + "\n");

@@ -14,12 +14,15 @@ from __future__ import annotations
 
 import json
 import shutil
+import signal
 import subprocess
 import tempfile
+import time
 from pathlib import Path
 
 import numpy as np
 
+from physswarm import world as worlds
 from physswarm.metrics import compact_mean_distance
 from physswarm.world import World
 
@@ -33,6 +36,41 @@ FIXED_BY_PROGRAM = ("width", "height", "w", "X", "rounds")
 
 class ProgramError(RuntimeError):
     """The program could not be run (no Node.js, a missing file, a failing driver)."""
+
+
+class ProgramStopped(ProgramError):
+    """The driver was stopped by a signal (the batch is being interrupted)."""
+
+    def __init__(self, signum: int):
+        super().__init__(f"the driver was stopped by {signal.Signals(signum).name}")
+        self.signum = signum
+
+
+def refusal(world: World, overrides=()) -> str | None:
+    """Why the program cannot run `world` with `overrides` (None if it can): a key it has no
+    line for, or one it has fixed at our default set to something else."""
+    foreign = [k for k, _ in map(worlds.parse_override, overrides) if k not in CASE_KEYS]
+    if foreign:
+        return f"--set {foreign[0]}: the program has no such setting (it has {', '.join(CASE_KEYS)})"
+    defaults = worlds.schema(world.controller)
+    fixed = [k for k in FIXED_BY_PROGRAM if world.params[k] != defaults[k].default]
+    if fixed:
+        return (f"world key '{fixed[0]}' = {world.params[fixed[0]]!r}: the program has it "
+                f"fixed at its default")
+    return None
+
+
+def check_runnable(program: Path, plans) -> None:
+    """Refuse, before anything runs, a batch of (world, overrides) the program cannot run: no
+    Node.js, no program file, or a world it has no lines for (a `WorldError` naming why)."""
+    if shutil.which("node") is None:
+        raise worlds.WorldError("the program substrate needs Node.js ('node') on the PATH "
+                                "(apt-get install nodejs)")
+    if not Path(program).is_file():
+        raise worlds.WorldError(f"program file '{program}' does not exist")
+    for world, overrides in plans:
+        if (why := refusal(world, overrides)) is not None:
+            raise worlds.WorldError(why)
 
 
 def case_config(world: World, seed: int) -> dict:
@@ -59,6 +97,8 @@ def run_program(program: Path, world: World, seed: int, node: str | None = None)
                               capture_output=True, text=True)
     finally:
         Path(config_path).unlink(missing_ok=True)
+    if done.returncode < 0:
+        raise ProgramStopped(-done.returncode)
     if done.returncode != 0:
         lines = done.stderr.strip().splitlines()
         # the driver's own one-line message, else the JavaScript error, else the status
@@ -68,6 +108,52 @@ def run_program(program: Path, world: World, seed: int, node: str | None = None)
     return summarise(json.loads(done.stdout))
 
 
+def execute(key) -> tuple[str, str, bool, float, None]:
+    """One run of the program for a run key of the "program" substrate, as the executor's
+    runs are returned: (summary.json text, metrics.csv text, interrupted, seconds, no media).
+    Its metrics.csv has the program's own figures, per step from 1: active, dormant,
+    shape_index, shape_raw, light_reached and centroid_x."""
+    world = key.to_world()
+    started = time.perf_counter()
+    try:
+        report = run_program(Path(key.program), world, key.seed)
+    except ProgramStopped as exc:
+        stopped = {"world": key.world, "substrate": key.substrate, "seed": key.seed,
+                   "interrupted": True, "signal": signal.Signals(exc.signum).name}
+        return json.dumps(stopped, indent=2) + "\n", "", True, time.perf_counter() - started, None
+    seconds = time.perf_counter() - started
+    rows = []
+    for step, (active, dormant, raw, x) in enumerate(
+            zip(report["active"], report["dormant"], report["shape_raw"],
+                report["centroid_x"][1:]), start=1):
+        rows.append({"step": step, "active": active, "dormant": dormant,
+                     "shape_index": _index(active, raw), "shape_raw": raw,
+                     "light_reached": int(report["steps_to_light"] is not None
+                                          and step >= report["steps_to_light"]),
+                     "centroid_x": x})
+    summary = {"world": key.world, "substrate": key.substrate, "seed": key.seed,
+               "params": world.params, "modules_initial": report["active_initial"],
+               **{k: report[k] for k in ("steps_run", "active_final", "dormant_final",
+                                          "steps_to_light", "program_goal_step",
+                                          "shape_index_mean")},
+               "interrupted": False, "signal": None}
+    return (json.dumps(summary, indent=2) + "\n", _csv(rows), False, seconds, None)
+
+
+def _csv(rows: list[dict]) -> str:
+    columns = ("step", "active", "dormant", "shape_index", "shape_raw", "light_reached",
+               "centroid_x")
+    lines = [",".join(columns)]
+    for row in rows:
+        lines.append(",".join(repr(float("nan") if row[c] is None else row[c]) for c in columns))
+    return "\n".join(lines) + "\n"
+
+
+def _index(active: int, raw: float | None) -> float:
+    """The shape index of one step, from the program's raw figure, normalised as ours."""
+    return raw / compact_mean_distance(int(active)) if active >= 2 and raw is not None else 1.0
+
+
 def summarise(report: dict) -> dict:
     """Steps to the light (goal step - 1) and the mean shape index over steps 1..that, the
     program's raw figure (mean distance from the centroid) normalised as ours is."""
@@ -75,10 +161,10 @@ def summarise(report: dict) -> dict:
     steps_to_light = None if goal is None else goal - 1
     active, raw = np.asarray(report["active"]), report["shape_raw"]
     upto = len(active) if steps_to_light is None else max(steps_to_light, 1)
-    index = [r / compact_mean_distance(int(n)) if n >= 2 and r is not None else 1.0
-             for n, r in zip(active[:upto], raw[:upto])]
+    index = [_index(n, r) for n, r in zip(active[:upto], raw[:upto])]
     return {"steps_to_light": steps_to_light, "program_goal_step": goal,
             "shape_index_mean": float(np.mean(index)) if index else None,
-            "steps_run": int(active.size), "active_final": int(active[-1]),
-            "dormant_final": int(report["dormant"][-1]), "active": active.tolist(),
-            "centroid_x": report["centroid_x"]}
+            "steps_run": int(active.size), "active_initial": int(report["active_initial"]),
+            "active_final": int(active[-1]), "dormant_final": int(report["dormant"][-1]),
+            "active": active.tolist(), "dormant": list(report["dormant"]),
+            "shape_raw": list(raw), "centroid_x": report["centroid_x"]}
