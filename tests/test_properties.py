@@ -54,6 +54,22 @@ def physics_keys(per_round: int) -> dict[str, st.SearchStrategy]:
     }
 
 
+def hardware_keys() -> dict[str, st.SearchStrategy]:
+    """The imperfect-hardware keys, mostly in their ranges, sometimes just beyond them."""
+    probability = mostly(st.floats(0, 1), st.floats(-0.05, 1.05))
+    return {
+        "msg_success_rate": probability, "face_miss_rate": probability,
+        "face_phantom_rate": probability, "light_flip_rate": probability,
+        "skip_rate": probability, "failure_rate": mostly(st.floats(0, 0.2), st.floats(-0.05, 1.05)),
+        "light_noise": mostly(st.floats(0, 180), st.floats(-1, 200)),
+        "thrust_factor_sd": mostly(st.floats(0, 1), st.floats(-0.05, 1.05)),
+        "thrust_bias": mostly(st.floats(0, 90), st.floats(-1, 100)),
+        "thrust_noise": mostly(st.floats(0, 180), st.floats(-1, 200)),
+        "failure_cap": st.integers(-2, 20),
+        "failed_bonds": st.sampled_from(["release", "keep", "other"]),
+    }
+
+
 @st.composite
 def world_keys(draw) -> dict:
     """Raw world keys: each one drawn (or left to its default) across its range and a little
@@ -75,7 +91,8 @@ def world_keys(draw) -> dict:
         "wall": st.booleans(), "wall_x": st.lists(st.integers(0, size + 1), min_size=2, max_size=2),
         "wall_gap": st.integers(0, size), "wall_gap_centre": st.integers(0, size + 1),
         "substeps": st.just(rounds_per_step * per_round), "move_rounds": st.just(rounds_per_step),
-        **physics_keys(per_round), "steps": st.integers(0, 8), "stop_at_light": st.booleans(),
+        **physics_keys(per_round), **hardware_keys(), "steps": st.integers(0, 8),
+        "stop_at_light": st.booleans(),
     }
     chosen = draw(st.sets(st.sampled_from(sorted(keys)), max_size=len(keys)))
     return {key: draw(keys[key]) for key in sorted(chosen)}
@@ -138,3 +155,9 @@ def test_any_world_runs_physically_or_is_refused_in_one_line(raw, substrate, see
 @given(raw=physics_world(), seed=st.integers(0, 1000))
 def test_physics_keys_run_physically_or_are_refused_in_one_line(raw, seed):
     runs_physically_or_is_refused_in_one_line(raw, "physics", seed)
+
+
+def test_every_hardware_key_is_drawn():
+    from physswarm import hardware
+
+    assert set(hardware_keys()) == set(hardware.KEYS)
