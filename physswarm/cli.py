@@ -46,6 +46,9 @@ from physswarm.interrupt import (exit_status, signal_number, signal_of, signals_
                                  stop_on_signals)
 from physswarm.run import DEFAULT_SUBSTRATE, SUBSTRATES, run
 
+#: The published program's file, as `program` and `twin` take it.
+PROGRAM_ARGUMENT = dict(type=Path, metavar="PROGRAM.js",
+                        help="a copy of cell_robot2024Project4Final.js (not shipped here)")
 #: Exit status of a run stopped by a violated invariant.
 VIOLATION_STATUS = 3
 
@@ -173,8 +176,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     p_program = sub.add_parser("program", help="run the author's published program headless "
                                                "(Node.js) on a world's case, over seeds")
-    p_program.add_argument("program", type=Path, metavar="PROGRAM.js",
-                           help="a copy of cell_robot2024Project4Final.js (not shipped here)")
+    p_program.add_argument("program", **PROGRAM_ARGUMENT)
     p_program.add_argument("world")
     p_program.add_argument("--seeds", default="1-5", help="seed range or list (default 1-5)")
     p_program.add_argument("--grid", action="append", default=[], metavar="KEY=V1,V2,...",
@@ -186,8 +188,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     p_twin = sub.add_parser("twin", help="compare the published program with the lattice "
                                          "running its behaviours (compat = \"program\")")
-    p_twin.add_argument("program", type=Path, metavar="PROGRAM.js", nargs="?",
-                        help="a copy of cell_robot2024Project4Final.js (not shipped here)")
+    p_twin.add_argument("program", nargs="?", **PROGRAM_ARGUMENT)
     p_twin.add_argument("--ablation", action="store_true",
                         help="run the ablation of the program's behaviours on the lattice")
     p_twin.add_argument("--rows", type=Path, metavar="FILE",
