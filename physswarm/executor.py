@@ -78,7 +78,7 @@ def execute(keys: list[RunKey], store: Store, executor: Executor = Executor(),
     """Run every key not yet in `store` (or stored without `media`'s files, which are then
     recorded); returns how many ran. Raises `BatchInterrupted` when stopped, after storing
     what finished."""
-    todo = store.missing(keys, media.files if media else ())
+    todo = sorted(store.missing(keys, media.files if media else ()), key=_cost, reverse=True)
     if not todo:
         return 0
     report = _Progress(len(todo), len(dict.fromkeys(keys)) - len(todo), label, progress)
@@ -100,6 +100,17 @@ def execute(keys: list[RunKey], store: Store, executor: Executor = Executor(),
     finally:
         report.close()
     return done
+
+
+def _cost(key: RunKey) -> float:
+    """A rough guess at a run's cost, so that the longest runs start first and no worker idles
+    through a long last run: modules (the start group and the dormant ones) times steps (a
+    light run seldom needs more than a few thousand), disks ten times dearer. Only the order
+    of the runs follows from it, never their results."""
+    p = key.params
+    modules = 3 * p["R"] * (p["R"] + 1) + 1 + p["q"] * p["width"] * p["height"]
+    steps = min(p["steps"], 3000) if p["light"] and p["stop_at_light"] else p["steps"]
+    return modules * steps * (10 if key.substrate == "physics" else 1)
 
 
 def _results(todo: list[RunKey], executor: Executor, media) -> Iterator[tuple[RunKey, tuple]]:

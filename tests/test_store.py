@@ -181,3 +181,22 @@ def test_media_move_into_the_run_and_leave_no_temporary_folder(tmp_path, monkeyp
             progress=False)
     assert (store.folder(keys[0]) / "note.txt").read_text() == "seed 3\n"
     assert list((tmp_path / "tmp").iterdir()) == []
+
+
+def test_the_longest_runs_start_first_and_the_order_changes_no_result(tmp_path, monkeypatch):
+    from physswarm import executor
+
+    short = RunKey.of(worlds.load("aggregate", ["steps=3"]), "lattice", 0)
+    long = RunKey.of(worlds.load("growth", ["steps=3"]), "lattice", 0)
+    longest = RunKey.of(worlds.load("growth", ["steps=5"]), "lattice", 0)
+    order = []
+    real = executor.execute_key
+    monkeypatch.setattr(executor, "execute_key",
+                        lambda key, media=None: (order.append(key), real(key, media))[1])
+    store = Store(tmp_path / "store")
+    execute([short, long, longest], store, Executor(workers=1), progress=False)
+    assert order == [longest, long, short]
+    again = Store(tmp_path / "again")
+    execute([short], again, Executor(workers=1), progress=False)
+    assert (again.folder(short) / "metrics.csv").read_bytes() == \
+        (store.folder(short) / "metrics.csv").read_bytes()
