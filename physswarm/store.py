@@ -53,16 +53,16 @@ def code_version(controller: str = registry.DEFAULT_CONTROLLER, substrate: str =
                                                                 *SUBSTRATE_SOURCES[substrate])
     files = [(str(f.relative_to(root)), f)
              for f in sorted({f for pattern in patterns for f in root.glob(pattern)})]
-    if substrate != "program":
+    if substrate == "program":  # by content alone: a copy anywhere keys the same runs
+        files.append(("the program", Path(program)))
+    else:
         from physswarm import controllers
 
         files += [(f"controllers/{f.name}", f)
                   for f in sorted(Path(controllers.__file__).parent.glob("*.py"))]
-    if substrate == "program":  # by content alone: a copy anywhere keys the same runs
-        files.append(("the program", Path(program)))
-    elif controller not in registry.BUNDLED:
-        source = Path(inspect.getsourcefile(registry.controller_class(controller)))
-        files.append((source.name, source))
+        if controller not in registry.BUNDLED:
+            source = Path(inspect.getsourcefile(registry.controller_class(controller)))
+            files.append((source.name, source))
     digest = hashlib.sha256()
     for name, path in files:
         digest.update(f"{name}\n".encode())

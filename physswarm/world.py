@@ -141,6 +141,13 @@ PROGRAM_COMPAT = {"sweep_order": "program", "revisit": True, "revival": "sweep",
 LATTICE_ONLY = ("compat", *PROGRAM_COMPAT)
 
 
+def program_behaviours(controller: str) -> dict:
+    """Every behaviour `compat = "program"` turns on, with its program value: the lattice's
+    and `controller`'s own (its ``PROGRAM_COMPAT``)."""
+    return {**PROGRAM_COMPAT, **getattr(registry.controller_class(controller),
+                                        "PROGRAM_COMPAT", {})}
+
+
 def lattice_only_keys_set(world: "World") -> list[str]:
     """The lattice-only keys `world` sets away from their defaults (refused by the physics)."""
     return [key for key in LATTICE_ONLY if world.params[key] != SIMULATOR_KEYS[key].default]
@@ -302,8 +309,7 @@ def validate(raw: dict, name: str = "world", overridden: Collection[str] = ()) -
             raise WorldError(f"unknown world key '{key}' (see 'physswarm worlds --keys')")
     params = {key: spec.default for key, spec in keys.items()}
     if raw.get("compat") == "program":  # the preset: every behaviour not set on its own
-        preset = {**PROGRAM_COMPAT, **getattr(registry.controller_class(controller),
-                                               "PROGRAM_COMPAT", {})}
+        preset = program_behaviours(controller)
         raw = {**{k: v for k, v in preset.items() if k in keys}, **raw}
     for key, value in raw.items():
         spec = keys.get(key) or others[key]

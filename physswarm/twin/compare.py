@@ -28,6 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from physswarm import batch, registry
+from physswarm import claims as claimlib
 from physswarm import world as worlds
 from physswarm.executor import Executor, execute
 from physswarm.files import write_atomic
@@ -142,16 +143,17 @@ def compare(rows: Rows, program: Path, seeds: list[int], out: Path, store: Store
     return results
 
 
+def _side(store: Store, side_keys: list[RunKey]) -> dict:
+    """One side's seeds: steps to the light (a run that did not get there counts its steps,
+    as in the claims), how many reached it, and the median mean shape index."""
+    runs = [store.get(k) for k in side_keys]
+    return {"steps": [int(claimlib.metric_value(r, "steps_to_light")) for r in runs],
+            "reached": sum(r.summary["steps_to_light"] is not None for r in runs),
+            "shape": float(np.median([r.summary["shape_index_mean"] for r in runs]))}
+
+
 def _result(row: Row, program_keys, lattice_keys, store: Store, rows: Rows) -> dict:
-    sides = {}
-    for side, side_keys in (("program", program_keys), ("lattice", lattice_keys)):
-        summaries = [store.get(k).summary for k in side_keys]
-        steps = [s["steps_to_light"] if s["steps_to_light"] is not None else s["steps_run"]
-                 for s in summaries]
-        sides[side] = {"steps": steps, "reached": sum(s["steps_to_light"] is not None
-                                                      for s in summaries),
-                       "shape": float(np.median([s["shape_index_mean"] for s in summaries]))}
-    p, lat = sides["program"], sides["lattice"]
+    p, lat = _side(store, program_keys), _side(store, lattice_keys)
     ratio = float(np.median(lat["steps"]) / np.median(p["steps"]))
     diff = lat["shape"] - p["shape"]
     return {"row": row.name, "seeds": len(p["steps"]),
@@ -191,18 +193,11 @@ def table(results: list[dict], rows: Rows) -> str:
     return "\n".join(lines)
 
 
-def behaviours(controller: str = registry.DEFAULT_CONTROLLER) -> dict:
-    """Every behaviour `compat = "program"` turns on, with its program value: the lattice's
-    and the controller's."""
-    return {**worlds.PROGRAM_COMPAT,
-            **getattr(registry.controller_class(controller), "PROGRAM_COMPAT", {})}
-
-
 def configurations() -> list[tuple[str, tuple[str, ...]]]:
     """The ablation's configurations, as (name, overrides): all behaviours on, none, all but
     one (the preset with that key at its clean value), and each alone."""
     clean = worlds.schema(registry.DEFAULT_CONTROLLER)
-    on = behaviours()
+    on = worlds.program_behaviours(registry.DEFAULT_CONTROLLER)
     return [("all", TWIN), ("none", ()),
             *((f"all but {k}", (*TWIN, f"{k}={worlds.toml_value(clean[k].default)}"))
               for k in on),
@@ -224,16 +219,14 @@ def ablate(rows: Rows, seeds: list[int], out: Path, store: Store,
             label="ablation")
     results, clean = [], {}
     for case, name, case_keys in planned:
-        summaries = [store.get(k).summary for k in case_keys]
-        steps = [s["steps_to_light"] if s["steps_to_light"] is not None else s["steps_run"]
-                 for s in summaries]
+        side = _side(store, case_keys)
+        steps = side["steps"]
         median = float(np.median(steps))
         if name == "none":
             clean[case.name] = median
         results.append({"case": case.name, "configuration": name, "seeds": len(steps),
                         "steps": median, "min": min(steps), "max": max(steps),
-                        "reached": sum(s["steps_to_light"] is not None for s in summaries),
-                        "shape": float(np.median([s["shape_index_mean"] for s in summaries]))})
+                        "reached": side["reached"], "shape": side["shape"]})
     for r in results:
         r["x_clean"] = r["steps"] / clean[r["case"]]
     out.mkdir(parents=True, exist_ok=True)
