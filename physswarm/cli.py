@@ -121,8 +121,9 @@ def build_parser() -> argparse.ArgumentParser:
                           help="worlds (default light,wall_gap5,growth)")
     p_robust.add_argument("--substrate", default="lattice,physics", metavar="NAME[,NAME]")
     p_robust.add_argument("--seeds", default="0-4", help="seed range or list (default 0-4)")
-    p_robust.add_argument("--steps", type=_whole("--steps", 1),
-                          help="cap on each run's steps (default 4000, or the world's if fewer)")
+    p_robust.add_argument("--steps", metavar="N[,WORLD=N]",
+                          help="caps on the runs' steps, N for every world not named (default "
+                               "4000, growth=400; a world's own steps if fewer)")
     p_robust.add_argument("--set", dest="overrides", action="append", default=[],
                           metavar="KEY=VALUE")
     p_robust.add_argument("--out", type=Path, required=True, help="folder for the CSV and PNG")
@@ -398,14 +399,14 @@ def cmd_robustness(args) -> int:
     world_names = [name.strip() for name in args.world.split(",")]
     substrates = batch.parse_substrates(args.substrate)
     seeds = batch.parse_seeds(args.seeds)
-    cap = robustness.DEFAULT_CAP if args.steps is None else args.steps
+    caps = robustness.parse_caps(args.steps)
     _report_folder(args.out)
     for key in imperfections:  # every plan is checked before anything runs
-        robustness.plan(key, levels[key], world_names, substrates, seeds, cap, args.overrides)
+        robustness.plan(key, levels[key], world_names, substrates, seeds, caps, args.overrides)
     store, executor = _executor(args)
     for key in imperfections:
         rows = robustness.curves(key, levels[key], world_names, substrates, seeds, args.out,
-                                 cap, args.overrides, store, executor)
+                                 caps, args.overrides, store, executor)
         print(robustness.table(rows))
         print(f"wrote {args.out}/robustness-{key}.csv and .png (runs in the store "
               f"'{args.store}')")

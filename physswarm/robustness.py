@@ -1,12 +1,13 @@
 """Robustness curves: how far each claim survives one imperfection of the hardware.
 
     physswarm robustness --imperfection msg_success_rate --levels 1,0.9,0.75,0.5,0.25 \\
-        --world light,wall_gap5,growth --substrate lattice,physics --seeds 0-4 --steps 4000 \\
-        --out robustness/
+        --world light,wall_gap5,growth --substrate lattice,physics --seeds 0-4 \\
+        --steps 4000,growth=400 --out robustness/
 
 sweeps one hardware key (`physswarm.hardware.KEYS`) over levels on every world and substrate,
 and writes per level the fraction of seeds that reach the light, the median steps to it (of
-those that do), the mean shape index and the mean number of groups at the end, as
+those that do), the mean shape index and the mean numbers of groups and of active modules at
+the end, as
 ``robustness-KEY.csv`` and ``robustness-KEY.png``. The runs go through the run store and the
 executor (`physswarm.batch.plan`, `physswarm.executor.execute`): a run already stored is never
 run again, and an interrupted sweep started again runs only what is missing.
@@ -39,12 +40,14 @@ DEFAULT_LEVELS: dict[str, list] = {
     "skip_rate": [0.0, 0.1, 0.2, 0.4, 0.6],
     "failure_rate": [0.0, 3e-5, 1e-4, 3e-4, 1e-3],
 }
-#: Run length cap when none is given (a world's own `steps` is used when it is shorter).
-DEFAULT_CAP = 4000
+#: Run length caps when none are given, by world ("": every world not named); a world's own
+#: `steps` is used when it is shorter. Growth is counted at step 400, where the battery's
+#: claim that the group grows reads it: its full 1200 steps end with ~1100 disks.
+DEFAULT_CAPS = {"": 4000, "growth": 400}
 DEFAULT_WORLDS = ("light", "wall_gap5", "growth")
 COLUMNS = ("imperfection", "level", "world", "substrate", "seeds", "light", "reached",
            "fraction_reached", "median_steps_to_light", "shape_index_mean", "groups_final_mean",
-           "large_groups_final_mean", "failed_final_mean")
+           "large_groups_final_mean", "active_final_mean", "failed_final_mean")
 
 
 def parse_imperfections(text: str) -> list[str]:
@@ -65,13 +68,29 @@ def parse_levels(imperfection: str, text: str | None) -> list:
     return batch.parse_grid([f"{imperfection}={text}"])[imperfection]
 
 
-def plan(imperfection: str, levels: list, world_names, substrates, seeds, cap: int,
-         overrides=()) -> dict[tuple[str, object], list[RunKey]]:
-    """(world, level) -> the run keys of every substrate and seed, each run capped at `cap`
-    steps (or its world's own, if fewer)."""
+def parse_caps(text: str | None) -> dict[str, int]:
+    """``3000,growth=800`` -> {"": 3000, "growth": 800}: caps on the runs' steps, a bare number
+    for every world without a cap of its own; each replaces that entry of DEFAULT_CAPS."""
+    caps = dict(DEFAULT_CAPS)
+    for item in [] if text is None else text.split(","):
+        name, _, value = item.rpartition("=")
+        try:
+            caps[name.strip()] = int(value)
+        except ValueError:
+            caps[name.strip()] = 0
+        if caps[name.strip()] < 1:
+            raise worlds.WorldError(f"--steps '{item}' is not a whole number of steps >= 1, "
+                                    "or WORLD=steps")
+    return caps
+
+
+def plan(imperfection: str, levels: list, world_names, substrates, seeds,
+         caps: dict[str, int] = DEFAULT_CAPS, overrides=()) -> dict[tuple[str, object], list[RunKey]]:
+    """(world, level) -> the run keys of every substrate and seed, each run capped at the
+    world's cap in `caps` (see `parse_caps`), or at its own steps if fewer."""
     keys = {}
     for name in world_names:
-        steps = min(cap, worlds.load(name, overrides).steps)
+        steps = min(caps.get(name, caps[""]), worlds.load(name, overrides).steps)
         for level in levels:
             keys[name, level] = batch.plan(name, {imperfection: [level]}, seeds, substrates,
                                            steps, overrides)
@@ -79,10 +98,10 @@ def plan(imperfection: str, levels: list, world_names, substrates, seeds, cap: i
 
 
 def curves(imperfection: str, levels: list, world_names, substrates, seeds, out: Path,
-           cap: int = DEFAULT_CAP, overrides=(), store: Store | None = None,
+           caps: dict[str, int] = DEFAULT_CAPS, overrides=(), store: Store | None = None,
            executor: Executor = Executor(), progress: bool | None = None) -> list[dict]:
     """Run what is missing, then write DIR/robustness-KEY.csv and .png; returns the rows."""
-    planned = plan(imperfection, levels, world_names, substrates, seeds, cap, overrides)
+    planned = plan(imperfection, levels, world_names, substrates, seeds, caps, overrides)
     store = store or Store()
     execute([key for keys in planned.values() for key in keys], store, executor,
             progress=progress, label=f"robustness {imperfection}")
@@ -112,6 +131,7 @@ def _row(imperfection: str, level, world: str, substrate: str, runs: list[dict])
         "shape_index_mean": _mean(runs, "shape_index_mean"),
         "groups_final_mean": _mean(runs, "groups_final"),
         "large_groups_final_mean": _mean(runs, "large_groups_final"),
+        "active_final_mean": _mean(runs, "active_final"),
         "failed_final_mean": _mean(runs, "failed_final"),
     }
 
@@ -122,18 +142,20 @@ def _mean(runs: list[dict], field: str):
 
 
 def draw(rows: list[dict], imperfection: str, out: Path) -> Path:
-    """Four panels against the level: fraction reaching the light, median steps to it, mean
-    shape index, mean groups at the end; one line per world and substrate."""
+    """Five panels against the level: fraction reaching the light, median steps to it, mean
+    shape index, mean groups and active modules at the end; one line per world and
+    substrate, and the legend in the sixth place."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
-    fig = Figure(figsize=(10, 8), dpi=100, layout="constrained")
+    fig = Figure(figsize=(14, 8), dpi=100, layout="constrained")
     FigureCanvasAgg(fig)
-    axes = fig.subplots(2, 2, sharex=True).ravel()
+    *axes, legend_place = fig.subplots(2, 3, sharex=True).ravel()
     panels = (("fraction_reached", "fraction of seeds reaching the light"),
               ("median_steps_to_light", "median steps to the light"),
               ("shape_index_mean", "mean shape index"),
-              ("groups_final_mean", "groups at the end (mean)"))
+              ("groups_final_mean", "groups at the end (mean)"),
+              ("active_final_mean", "active modules at the end (mean)"))
     lines = dict.fromkeys((r["world"], r["substrate"]) for r in rows)
     for i, (world, substrate) in enumerate(lines):
         mine = [r for r in rows if (r["world"], r["substrate"]) == (world, substrate)]
@@ -150,10 +172,13 @@ def draw(rows: list[dict], imperfection: str, out: Path) -> Path:
     for ax, (_, title) in zip(axes, panels):
         ax.set_title(title, fontsize="medium")
         ax.grid(True, lw=0.4, alpha=0.5)
+    axes[2].xaxis.set_tick_params(labelbottom=True)  # above the legend, not another panel
     for ax in axes[2:]:
         ax.set_xlabel(imperfection)
     axes[0].set_ylim(-0.05, 1.05)
-    axes[2].legend(fontsize="small", loc="best")  # every line has a shape index
+    legend_place.axis("off")
+    # every line has a shape index
+    legend_place.legend(*axes[2].get_legend_handles_labels(), loc="center")
     fig.suptitle(f"Robustness to {imperfection} ({seeds} seeds per point)")
     with replacing(Path(out), ".tmp.png") as tmp:
         fig.savefig(tmp, dpi=100, format="png")

@@ -235,7 +235,9 @@ def test_bad_hardware_values_are_one_line_errors(override, named, capsys, tmp_pa
 def test_robustness_command_rejects_bad_input_in_one_line(capsys, tmp_path):
     for argv in (["--imperfection", "nope"],
                  ["--imperfection", "msg_success_rate", "--levels", "1,2"],
-                 ["--imperfection", "msg_success_rate,failure_rate", "--levels", "1"]):
+                 ["--imperfection", "msg_success_rate,failure_rate", "--levels", "1"],
+                 ["--imperfection", "msg_success_rate", "--steps", "4000,growth=0"],
+                 ["--imperfection", "msg_success_rate", "--steps", "growth=many"]):
         assert cli.main(["robustness", *argv, "--out", str(tmp_path / "o")]) == 2
         assert capsys.readouterr().err.count("\n") == 1
     assert not (tmp_path / "o").exists()
@@ -248,7 +250,7 @@ def test_robustness_curves_come_from_the_store(tmp_path):
 
     store = Store(tmp_path / "store")
     rows = robustness.curves("failure_rate", [0.0, 0.05], ["light"], ["lattice"], [1, 2],
-                             tmp_path / "out", cap=30, store=store, executor=Executor(workers=1),
+                             tmp_path / "out", caps={"": 30}, store=store, executor=Executor(workers=1),
                              progress=False)
     assert [(r["level"], r["seeds"]) for r in rows] == [(0.0, 2), (0.05, 2)]
     assert rows[0]["failed_final_mean"] == 0 and rows[1]["failed_final_mean"] > 0
@@ -257,7 +259,24 @@ def test_robustness_curves_come_from_the_store(tmp_path):
     assert text[0].startswith("imperfection,level") and len(text) == 3
     assert len(list((tmp_path / "store" / "runs").iterdir())) == 4
     assert robustness.curves("failure_rate", [0.0, 0.05], ["light"], ["lattice"], [1, 2],
-                             tmp_path / "out", cap=30, store=store, progress=False) == rows
+                             tmp_path / "out", caps={"": 30}, store=store, progress=False) == rows
+
+
+def test_robustness_caps_each_world_as_asked():
+    import json
+
+    from physswarm import robustness
+
+    def steps(caps):
+        planned = robustness.plan("failure_rate", [0.0], ["light", "growth"], ["lattice"], [1],
+                                  caps)
+        return {world: json.loads(keys[0].params_json)["steps"]
+                for (world, _), keys in planned.items()}
+
+    assert steps(robustness.parse_caps(None)) == {"light": 4000, "growth": 400}
+    assert steps(robustness.parse_caps("3000")) == {"light": 3000, "growth": 400}
+    assert steps(robustness.parse_caps("growth=800")) == {"light": 4000, "growth": 800}
+    assert steps(robustness.parse_caps("5000,growth=9000")) == {"light": 5000, "growth": 1200}
 
 
 def test_failed_modules_have_their_own_colour(tmp_path):
