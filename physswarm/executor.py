@@ -137,8 +137,11 @@ def _on_local_pool(todo, processes: int, media):
         if pending:  # stopped: the runs in flight are lost, never half-stored
             workers = list((pool._processes or {}).values())
             pool.shutdown(wait=False, cancel_futures=True)
+            # killed, not asked to stop: a worker that stops its run at a signal goes on to
+            # the run already queued to it, which no cancel reaches, and this process would
+            # wait at exit for those runs, whose results nobody stores
             for process in workers:
-                process.terminate()
+                process.kill()
         else:
             pool.shutdown()
 

@@ -156,6 +156,37 @@ def test_a_sweep_killed_with_sigkill_resumes_and_its_table_equals_an_uninterrupt
     assert nothing.returncode == 0 and " seed " not in log  # nothing left to run
 
 
+def test_a_parallel_sweep_stopped_by_a_signal_to_it_alone_exits_at_once(tmp_path):
+    # a batch scheduler's SIGTERM reaches the sweep, not its workers; each worker has runs of
+    # about a minute queued (no light, 40000 steps), which the sweep must not wait for
+    sweep = subprocess.Popen(
+        [sys.executable, "-m", "physswarm.cli", "sweep", "aggregate", "--grid", "p=8",
+         "--substrate", "lattice", "--seeds", "0-5", "--steps", "40000",
+         "--store", str(tmp_path / "store"),
+         "--out", str(tmp_path / "runs.csv"), "--workers", "2"],
+        cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+        start_new_session=True)
+    time.sleep(8)  # the workers are well into their first runs
+    sweep.send_signal(signal.SIGTERM)
+    try:
+        _, log = sweep.communicate(timeout=20)
+    except subprocess.TimeoutExpired:
+        os.killpg(sweep.pid, signal.SIGKILL)
+        raise AssertionError("the sweep went on after SIGTERM")
+    assert sweep.returncode == 128 + signal.SIGTERM and "stopped after 0 of 6 runs" in log
+    deadline = time.time() + 10
+    while True:  # and no worker is left running in its session
+        try:
+            os.killpg(sweep.pid, 0)
+        except ProcessLookupError:
+            break
+        if time.time() > deadline:
+            os.killpg(sweep.pid, signal.SIGKILL)
+            raise AssertionError("workers outlived the sweep")
+        time.sleep(0.1)
+    assert not (tmp_path / "runs.csv").exists()
+
+
 def test_repeated_grid_keys_and_steps_twice_are_errors():
     with pytest.raises(worlds.WorldError, match="'p' is given twice"):
         batch.parse_grid(["p=0,8", "p=4"])
