@@ -408,8 +408,9 @@ def cmd_robustness(args) -> int:
         rows = robustness.curves(key, levels[key], world_names, substrates, seeds, args.out,
                                  caps, args.overrides, store, executor)
         print(robustness.table(rows))
-        print(f"wrote {args.out}/robustness-{key}.csv and .png (runs in the store "
-              f"'{args.store}')")
+        print(robustness.breaks_table(robustness.breaks(rows)))
+        print(f"wrote {args.out}/robustness-{key}.csv, -breaks.csv and .png (runs in the "
+              f"store '{args.store}')")
 
 def cmd_program(args) -> int:
     from physswarm import batch

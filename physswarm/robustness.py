@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from physswarm import batch
+from physswarm import batch, hardware
 from physswarm import world as worlds
 from physswarm.executor import Executor, execute
 from physswarm.files import replacing, write_atomic
@@ -47,7 +47,26 @@ DEFAULT_CAPS = {"": 4000, "growth": 400}
 DEFAULT_WORLDS = ("light", "wall_gap5", "growth")
 COLUMNS = ("imperfection", "level", "world", "substrate", "seeds", "light", "reached",
            "fraction_reached", "median_steps_to_light", "shape_index_mean", "groups_final_mean",
-           "large_groups_final_mean", "active_final_mean", "failed_final_mean")
+           "large_groups_final_mean", "one_group_fraction", "modules_initial", "active_final_mean",
+           "failed_final_mean")
+
+#: A claim holds at a level when at least this fraction of the seeds meet it (4 of 5).
+HOLDS_FRACTION = 0.8
+#: "round": the mean shape index at most this far above perfect hardware's (p = 0 puts it
+#: 0.2 above p = 8 on disks).
+SHAPE_MARGIN = 0.1
+#: "grows": the active modules gain at least this share of what they gain with perfect hardware.
+GROWTH_SHARE = 0.5
+#: What each claim asks of a row, given the row of perfect hardware; which worlds it is for.
+CLAIMS = {
+    "reaches the light": (lambda row, perfect: row["fraction_reached"] >= HOLDS_FRACTION, True),
+    "one group": (lambda row, perfect: row["one_group_fraction"] >= HOLDS_FRACTION, None),
+    "round": (lambda row, perfect: row["shape_index_mean"]
+              <= perfect["shape_index_mean"] + SHAPE_MARGIN, True),
+    "grows": (lambda row, perfect: row["active_final_mean"] - row["modules_initial"]
+              >= GROWTH_SHARE * (perfect["active_final_mean"] - perfect["modules_initial"]), False),
+}
+BREAK_COLUMNS = ("imperfection", "world", "substrate", "claim", "holds_to", "breaks_at")
 
 
 def parse_imperfections(text: str) -> list[str]:
@@ -111,13 +130,46 @@ def curves(imperfection: str, levels: list, world_names, substrates, seeds, out:
             runs = [store.get(key).summary for key in keys if key.substrate == substrate]
             rows.append(_row(imperfection, level, name, substrate, runs))
     out.mkdir(parents=True, exist_ok=True)
-    buffer = io.StringIO()
-    writer = csv.DictWriter(buffer, fieldnames=COLUMNS, lineterminator="\n")
-    writer.writeheader()
-    writer.writerows(rows)
-    write_atomic(out / f"robustness-{imperfection}.csv", buffer.getvalue())
+    write_atomic(out / f"robustness-{imperfection}.csv", _csv(rows, COLUMNS))
+    write_atomic(out / f"robustness-{imperfection}-breaks.csv", _csv(breaks(rows), BREAK_COLUMNS))
     draw(rows, imperfection, out / f"robustness-{imperfection}.png")
     return rows
+
+
+def breaks(rows: list[dict]) -> list[dict]:
+    """Per world, substrate and claim (`CLAIMS`): the last level of the sweep, from perfect
+    hardware on, up to which the claim holds (`holds_to`, "" if it fails with perfect
+    hardware) and the first at which it does not (`breaks_at`, "" if it holds at every level).
+    A sweep without the perfect level has no reference: nothing is returned."""
+    out = []
+    lines = dict.fromkeys((r["imperfection"], r["world"], r["substrate"]) for r in rows)
+    for imperfection, world, substrate in lines:
+        mine = [r for r in rows if (r["imperfection"], r["world"], r["substrate"])
+                == (imperfection, world, substrate)]
+        perfect_level = hardware.KEYS[imperfection].default
+        start = next((i for i, r in enumerate(mine) if r["level"] == perfect_level), None)
+        if start is None:
+            continue
+        ladder = mine[start:]
+        for claim, (holds, light_only) in CLAIMS.items():
+            if light_only is not None and light_only != bool(ladder[0]["light"]):
+                continue
+            kept = [holds(r, ladder[0]) for r in ladder]
+            first_broken = kept.index(False) if False in kept else None
+            out.append({"imperfection": imperfection, "world": world, "substrate": substrate,
+                        "claim": claim,
+                        "holds_to": "" if first_broken == 0 else
+                        ladder[len(ladder) - 1 if first_broken is None else first_broken - 1]["level"],
+                        "breaks_at": "" if first_broken is None else ladder[first_broken]["level"]})
+    return out
+
+
+def _csv(rows: list[dict], columns) -> str:
+    buffer = io.StringIO()
+    writer = csv.DictWriter(buffer, fieldnames=columns, lineterminator="\n")
+    writer.writeheader()
+    writer.writerows(rows)
+    return buffer.getvalue()
 
 
 def _row(imperfection: str, level, world: str, substrate: str, runs: list[dict]) -> dict:
@@ -131,6 +183,8 @@ def _row(imperfection: str, level, world: str, substrate: str, runs: list[dict])
         "shape_index_mean": _mean(runs, "shape_index_mean"),
         "groups_final_mean": _mean(runs, "groups_final"),
         "large_groups_final_mean": _mean(runs, "large_groups_final"),
+        "one_group_fraction": sum(r["groups_final"] == 1 for r in runs) / len(runs),
+        "modules_initial": runs[0]["modules_initial"],
         "active_final_mean": _mean(runs, "active_final"),
         "failed_final_mean": _mean(runs, "failed_final"),
     }
@@ -183,6 +237,17 @@ def draw(rows: list[dict], imperfection: str, out: Path) -> Path:
     with replacing(Path(out), ".tmp.png") as tmp:
         fig.savefig(tmp, dpi=100, format="png")
     return out
+
+
+def breaks_table(found: list[dict]) -> str:
+    """`breaks` as aligned text, for the terminal."""
+    lines = [f"{'world':10s} {'substrate':9s} {'claim':18s} {'holds to':>9s} {'breaks at':>9s}"]
+    for b in found:
+        holds_to = "-" if b["holds_to"] == "" else f"{b['holds_to']:g}"
+        breaks_at = "never" if b["breaks_at"] == "" else f"{b['breaks_at']:g}"
+        lines.append(f"{b['world']:10s} {b['substrate']:9s} {b['claim']:18s} {holds_to:>9s} "
+                     f"{breaks_at:>9s}")
+    return "\n".join(lines)
 
 
 def table(rows: list[dict]) -> str:

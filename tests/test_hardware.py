@@ -257,6 +257,8 @@ def test_robustness_curves_come_from_the_store(tmp_path):
     assert (tmp_path / "out" / "robustness-failure_rate.png").stat().st_size > 1000
     text = (tmp_path / "out" / "robustness-failure_rate.csv").read_text().splitlines()
     assert text[0].startswith("imperfection,level") and len(text) == 3
+    breaks = (tmp_path / "out" / "robustness-failure_rate-breaks.csv").read_text().splitlines()
+    assert breaks[0] == ",".join(robustness.BREAK_COLUMNS) and len(breaks) == 4  # 3 light claims
     assert len(list((tmp_path / "store" / "runs").iterdir())) == 4
     assert robustness.curves("failure_rate", [0.0, 0.05], ["light"], ["lattice"], [1, 2],
                              tmp_path / "out", caps={"": 30}, store=store, progress=False) == rows
@@ -277,6 +279,33 @@ def test_robustness_caps_each_world_as_asked():
     assert steps(robustness.parse_caps("3000")) == {"light": 3000, "growth": 400}
     assert steps(robustness.parse_caps("growth=800")) == {"light": 4000, "growth": 800}
     assert steps(robustness.parse_caps("5000,growth=9000")) == {"light": 5000, "growth": 1200}
+
+
+def test_robustness_finds_where_each_claim_breaks():
+    from physswarm import robustness
+
+    def row(level, world, light, **values):
+        return {"imperfection": "msg_success_rate", "level": level, "world": world,
+                "substrate": "lattice", "light": int(light), "modules_initial": 89, **values}
+
+    rows = [row(1.0, "light", True, fraction_reached=1.0, one_group_fraction=0.6,
+                shape_index_mean=1.06),
+            row(0.9, "light", True, fraction_reached=0.8, one_group_fraction=0.6,
+                shape_index_mean=1.16),
+            row(0.5, "light", True, fraction_reached=0.6, one_group_fraction=1.0,
+                shape_index_mean=1.17),
+            row(1.0, "growth", False, one_group_fraction=1.0, active_final_mean=170),
+            row(0.9, "growth", False, one_group_fraction=0.8, active_final_mean=129.5),
+            row(0.5, "growth", False, one_group_fraction=0.8, active_final_mean=129)]
+    found = {(b["world"], b["claim"]): (b["holds_to"], b["breaks_at"])
+             for b in robustness.breaks(rows)}
+    assert found == {("light", "reaches the light"): (0.9, 0.5),
+                     ("light", "one group"): ("", 1.0),  # fails with perfect hardware
+                     ("light", "round"): (0.9, 0.5),  # 1.16 is within 0.1 of 1.06, 1.17 not
+                     ("growth", "one group"): (0.5, ""),  # holds at every level
+                     ("growth", "grows"): (0.9, 0.5)}  # gains 40.5 of 81, then 40
+    assert robustness.breaks(rows[1:3]) == []  # no perfect level, no reference
+    assert "never" in robustness.breaks_table(robustness.breaks(rows))
 
 
 def test_failed_modules_have_their_own_colour(tmp_path):
