@@ -17,7 +17,7 @@
     physswarm regress check --baseline BASELINE.json [--controller NAME] [--same-seeds]
                         [--substrate lattice,physics]
     physswarm robustness --imperfection KEY[,KEY] [--levels V1,V2,...] [--world W1,W2,...]
-                        [--substrate lattice,physics] [--seeds 0-4] [--steps CAP]
+                        [--substrate lattice,physics] [--seeds 0-4] [--steps N[,WORLD=N]]
                         [--set KEY=VALUE ...] --out DIR
     physswarm worlds [--keys [--controller NAME]]
     physswarm program PROGRAM.js WORLD [--seeds 1-5] [--grid KEY=V1,...] [--set KEY=VALUE ...]
