@@ -399,7 +399,7 @@ def cmd_robustness(args) -> int:
     world_names = [name.strip() for name in args.world.split(",")]
     substrates = batch.parse_substrates(args.substrate)
     seeds = batch.parse_seeds(args.seeds)
-    caps = robustness.parse_caps(args.steps)
+    caps = robustness.parse_caps(args.steps, world_names)
     _report_folder(args.out)
     for key in imperfections:  # every plan is checked before anything runs
         robustness.plan(key, levels[key], world_names, substrates, seeds, caps, args.overrides)

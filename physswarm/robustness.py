@@ -57,7 +57,8 @@ HOLDS_FRACTION = 0.8
 SHAPE_MARGIN = 0.1
 #: "grows": the active modules gain at least this share of what they gain with perfect hardware.
 GROWTH_SHARE = 0.5
-#: What each claim asks of a row, given the row of perfect hardware; which worlds it is for.
+#: What each claim asks of a row, given the row of perfect hardware; which worlds it is for
+#: (True: with light, False: without, None: all).
 CLAIMS = {
     "reaches the light": (lambda row, perfect: row["fraction_reached"] >= HOLDS_FRACTION, True),
     "one group": (lambda row, perfect: row["one_group_fraction"] >= HOLDS_FRACTION, None),
@@ -87,19 +88,20 @@ def parse_levels(imperfection: str, text: str | None) -> list:
     return batch.parse_grid([f"{imperfection}={text}"])[imperfection]
 
 
-def parse_caps(text: str | None) -> dict[str, int]:
+def parse_caps(text: str | None, world_names=()) -> dict[str, int]:
     """``3000,growth=800`` -> {"": 3000, "growth": 800}: caps on the runs' steps, a bare number
-    for every world without a cap of its own; each replaces that entry of DEFAULT_CAPS."""
+    for every world without a cap of its own; each replaces that entry of DEFAULT_CAPS. A
+    world named must be one of `world_names`."""
     caps = dict(DEFAULT_CAPS)
     for item in [] if text is None else text.split(","):
-        name, _, value = item.rpartition("=")
-        try:
-            caps[name.strip()] = int(value)
-        except ValueError:
-            caps[name.strip()] = 0
-        if caps[name.strip()] < 1:
+        name, _, value = (part.strip() for part in item.rpartition("="))
+        if not value.isdigit() or int(value) < 1:
             raise worlds.WorldError(f"--steps '{item}' is not a whole number of steps >= 1, "
                                     "or WORLD=steps")
+        if name and name not in world_names:
+            raise worlds.WorldError(f"--steps '{item}' names a world not swept "
+                                    f"({', '.join(world_names)})")
+        caps[name] = int(value)
     return caps
 
 
@@ -151,16 +153,15 @@ def breaks(rows: list[dict]) -> list[dict]:
         if start is None:
             continue
         ladder = mine[start:]
-        for claim, (holds, light_only) in CLAIMS.items():
-            if light_only is not None and light_only != bool(ladder[0]["light"]):
+        for claim, (holds, with_light) in CLAIMS.items():
+            if with_light is not None and with_light != bool(ladder[0]["light"]):
                 continue
             kept = [holds(r, ladder[0]) for r in ladder]
-            first_broken = kept.index(False) if False in kept else None
+            broken = kept.index(False) if False in kept else len(ladder)
             out.append({"imperfection": imperfection, "world": world, "substrate": substrate,
                         "claim": claim,
-                        "holds_to": "" if first_broken == 0 else
-                        ladder[len(ladder) - 1 if first_broken is None else first_broken - 1]["level"],
-                        "breaks_at": "" if first_broken is None else ladder[first_broken]["level"]})
+                        "holds_to": ladder[broken - 1]["level"] if broken > 0 else "",
+                        "breaks_at": ladder[broken]["level"] if broken < len(ladder) else ""})
     return out
 
 

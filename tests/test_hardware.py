@@ -237,7 +237,8 @@ def test_robustness_command_rejects_bad_input_in_one_line(capsys, tmp_path):
                  ["--imperfection", "msg_success_rate", "--levels", "1,2"],
                  ["--imperfection", "msg_success_rate,failure_rate", "--levels", "1"],
                  ["--imperfection", "msg_success_rate", "--steps", "4000,growth=0"],
-                 ["--imperfection", "msg_success_rate", "--steps", "growth=many"]):
+                 ["--imperfection", "msg_success_rate", "--steps", "growth=many"],
+                 ["--imperfection", "msg_success_rate", "--steps", "grwoth=400"]):
         assert cli.main(["robustness", *argv, "--out", str(tmp_path / "o")]) == 2
         assert capsys.readouterr().err.count("\n") == 1
     assert not (tmp_path / "o").exists()
@@ -275,10 +276,12 @@ def test_robustness_caps_each_world_as_asked():
         return {world: json.loads(keys[0].params_json)["steps"]
                 for (world, _), keys in planned.items()}
 
-    assert steps(robustness.parse_caps(None)) == {"light": 4000, "growth": 400}
-    assert steps(robustness.parse_caps("3000")) == {"light": 3000, "growth": 400}
-    assert steps(robustness.parse_caps("growth=800")) == {"light": 4000, "growth": 800}
-    assert steps(robustness.parse_caps("5000,growth=9000")) == {"light": 5000, "growth": 1200}
+    swept = ["light", "growth"]
+    assert steps(robustness.parse_caps(None, swept)) == {"light": 4000, "growth": 400}
+    assert steps(robustness.parse_caps("3000", swept)) == {"light": 3000, "growth": 400}
+    assert steps(robustness.parse_caps("growth=800", swept)) == {"light": 4000, "growth": 800}
+    assert steps(robustness.parse_caps("5000,growth=9000", swept)) == {"light": 5000,
+                                                                       "growth": 1200}
 
 
 def test_robustness_finds_where_each_claim_breaks():
