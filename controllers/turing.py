@@ -15,12 +15,14 @@ from __future__ import annotations
 
 from dataclasses import dataclass, fields
 from functools import lru_cache
+from typing import NamedTuple
 
+import numba
 import numpy as np
 
 from physswarm.contract import MessageChannel
 from physswarm.keys import Key, one_of
-from physswarm.view import FACE_DIRECTIONS, FACES, LIGHT_LIT, LIGHT_SHADOWED, FaceView
+from physswarm.view import FACES, LIGHT_LIT, LIGHT_SHADOWED, FaceView, face_dots
 
 #: Weight of a neighbour on face k for a move through face d, by (k - d) mod 6: neighbours
 #: beside the target pull (+0.866), those behind hold back (-0.866, -1). (k = d is empty.)
@@ -130,11 +132,7 @@ def exchange_tokens(view: FaceView, channel: MessageChannel, n_modules: int, par
         # The program accumulates into a buffer that is never cleared and then replaces the
         # counts by it, so the module's own first token is gone after round one; and a
         # neighbour read by several modules in a round gives only to the first in its sweep.
-        received = np.zeros_like(counts)
-        for source in sources.T:
-            source = np.where(_first_reader_only(source, n, view.scan_rank), source, n)
-            received[:n, 1:] += counts[source, :-1]
-            counts = received.copy()
+        counts = _program_exchange_rounds(sources, view.scan_rank.astype(np.int64), X)
     else:
         for source in sources.T:
             counts[:n, 1:] += counts[source, :-1]  # the right side is read before the add
@@ -143,15 +141,28 @@ def exchange_tokens(view: FaceView, channel: MessageChannel, n_modules: int, par
     return result
 
 
-def _first_reader_only(source: np.ndarray, nobody: int, scan_rank: np.ndarray) -> np.ndarray:
-    """Mask keeping, for each neighbour read this round, only the reader first in scan order."""
-    keep = np.zeros(source.size, dtype=bool)
-    valid = np.flatnonzero(source != nobody)
-    if valid.size:
-        order = valid[np.lexsort((scan_rank[valid], source[valid]))]
-        first = np.r_[True, source[order][1:] != source[order][:-1]]
-        keep[order[first]] = True
-    return keep
+@numba.njit(cache=True)
+def _program_exchange_rounds(sources: np.ndarray, scan_rank: np.ndarray, X: int) -> np.ndarray:
+    """(n + 1, X) counts after the program's rounds (see `exchange_tokens`): `sources` (n,
+    rounds) are the rows read, n for nothing; of the readers of one row in a round, only the
+    first in scan order receives."""
+    n = sources.shape[0]
+    counts = np.zeros((n + 1, X))
+    counts[:n, 0] = 1.0
+    received = np.zeros((n + 1, X))
+    first = np.empty(n + 1, dtype=np.int64)
+    for t in range(sources.shape[1]):
+        first[:] = -1
+        for i in range(n):
+            s = sources[i, t]
+            if s != n and (first[s] < 0 or scan_rank[i] < scan_rank[first[s]]):
+                first[s] = i
+        for i in range(n):
+            s = sources[i, t]
+            if s != n and first[s] == i:
+                received[i, 1:] += counts[s, :-1]
+        counts[:] = received
+    return counts
 
 
 def potential(counts: np.ndarray, w: float, negative_zero: bool = False) -> np.ndarray:
@@ -208,7 +219,9 @@ def draw_move_noise(rng: np.random.Generator, n: int, params: TuringParams | Non
 
 #: Columns of `draw_move_noise` used by the program's scans: candidate scan start, guard scan
 #: start, one coin per visit of the candidate scan.
-SCAN_COLUMNS = {"candidate_start": 2, "guard_start": 3, "coins": slice(4, 4 + FACES)}
+SCAN_CANDIDATE_START, SCAN_GUARD_START, SCAN_COINS = 2, 3, 4
+SCAN_COLUMNS = {"candidate_start": SCAN_CANDIDATE_START, "guard_start": SCAN_GUARD_START,
+                "coins": slice(SCAN_COINS, SCAN_COINS + FACES)}
 #: The faces the program's scans visit, by offset from their start face: its loop adds the
 #: loop counter to the face (kk = kk + kn), so it visits +0, +1, +3, +0, +4, +3.
 PROGRAM_SCAN = np.cumsum(np.arange(FACES)) % FACES
@@ -370,6 +383,13 @@ def program_candidate(occ: np.ndarray, empty: np.ndarray, start: np.ndarray, coi
     return _program_candidate_table()[faces, start, coin_bits].astype(np.int64)
 
 
+def light_exposure(params: TuringParams) -> np.ndarray:
+    """The fraction of the light term a module feels, by its LIGHT_* code."""
+    exposure = np.zeros(3)
+    exposure[LIGHT_SHADOWED], exposure[LIGHT_LIT] = params.shadow_transmission, 1.0
+    return exposure
+
+
 def light_term(view: FaceView, target: np.ndarray, params: TuringParams) -> np.ndarray:
     """Light's contribution to the force towards face `target` (0 in a wall shadow / no light).
 
@@ -377,13 +397,11 @@ def light_term(view: FaceView, target: np.ndarray, params: TuringParams) -> np.n
     face f: a target on f or beside it gains v_max * l, any other loses v_max / l. The dot
     products are the view's `light_dots` when the substrate gives them.
     """
-    dots = view.light_dir @ FACE_DIRECTIONS.T if view.light_dots is None else view.light_dots
+    dots = face_dots(view.light_dir) if view.light_dots is None else view.light_dots
     best = dots.argmax(axis=1)
     v_max = np.maximum(np.take_along_axis(dots, best[:, None], axis=1)[:, 0], 0.0)
     term = np.where(_ON_OR_BESIDE[(target - best) % FACES], v_max * params.l, -v_max / params.l)
-    exposure = np.zeros(3)  # fraction of the term felt, by LIGHT_* code
-    exposure[LIGHT_SHADOWED], exposure[LIGHT_LIT] = params.shadow_transmission, 1.0
-    return term * exposure[view.light]
+    return term * light_exposure(params)[view.light]
 
 
 def move_force(view: FaceView, own_potential: np.ndarray, neighbour_potential: np.ndarray,
@@ -449,6 +467,65 @@ def choose_moves(view: FaceView, channel: MessageChannel, potential_of: np.ndarr
     return np.where(may_move & (force > 0), target, -1)
 
 
+class CompiledMoves(NamedTuple):
+    """`choose_moves` for one module at a time, compiled: for a substrate whose modules act one
+    after another (the lattice), to call from its own compiled loop. ``kernel(occupied, empty,
+    linked, own, neighbour_potential, heard, dots, light, noise, rule)`` reads one module's
+    faces (face bits), its own potential, what it heard from each face ((6,) values and
+    flags), its light (`face_dots` (6,) and exposure code) and its `draw_move_noise` row, and
+    returns its face, -1 to stay; `rule` holds the parameters and tables it decides by."""
+
+    kernel: object
+    rule: tuple
+
+
+@numba.njit(cache=True, error_model="numpy")
+def move_face(occupied, empty, linked, own, neighbour_potential, heard, dots, light, noise, rule):
+    """One module's `choose_moves`, with the same arithmetic in the same order (so the same
+    answer, to the bit): its guard and candidate rule by table, then the force."""
+    (guard_scan, candidate_program, force_program, p, l, r, exposure, guard_table,
+     program_guard_table, candidate_table, set_size, nth_face, weight_table, on_or_beside) = rule
+    if guard_scan:
+        code = program_guard_table[occupied, int(noise[SCAN_GUARD_START])]
+        if code == ANY_CANDIDATE:
+            allowed = empty & ((occupied << 1 | occupied >> 5 | occupied >> 1 | occupied << 5) & 63)
+        elif code >= 0:
+            allowed = (1 << code) & empty
+        else:
+            allowed = 0
+        forced = code >= 0
+    else:
+        allowed = guard_table[occupied | empty << 6 | linked << 12]
+        forced = False
+    if candidate_program and not forced:
+        coins = 0
+        for k in range(FACES):
+            coins |= int(noise[SCAN_COINS + k]) << k
+        chosen = np.int64(candidate_table[occupied | empty << 6, int(noise[SCAN_CANDIDATE_START]),
+                                          coins])
+    else:
+        size = set_size[allowed]
+        chosen = nth_face[allowed, min(int(noise[0] * size), max(size - 1, 0))]
+    if chosen < 0 or (allowed >> chosen) & 1 == 0 or not (force_program or own > 0):
+        return -1
+    weight = weight_table[chosen]
+    attraction = 0.0
+    for k in range(FACES):
+        if force_program:
+            pull = weight[k] * (1.0 + (neighbour_potential[k] - own) / own * p)
+        else:
+            pull = weight[k] * (1.0 + p * (neighbour_potential[k] - own) / own)
+        attraction += pull if heard[k] else 0.0
+    best = 0
+    for k in range(1, FACES):
+        if dots[k] > dots[best]:
+            best = k
+    v_max = max(dots[best], 0.0)
+    term = v_max * l if on_or_beside[(chosen - best) % FACES] else -v_max / l
+    force = attraction + term * exposure[light] + r * noise[1]
+    return chosen if force > 0 else -1
+
+
 class TuringController:
     """The module program as one object a substrate drives through the phases of a step
     (a `physswarm.contract.Controller`)."""
@@ -479,6 +556,20 @@ class TuringController:
               noise: np.ndarray) -> np.ndarray:
         """Step 5: the face each module of the view moves through, -1 to stay."""
         return choose_moves(view, channel, potential_of, noise, self.params)
+
+    def compiled_moves(self) -> CompiledMoves:
+        """Step 5 for one module at a time, compiled (see `CompiledMoves`)."""
+        prm = self.params
+        unused = np.zeros(1, dtype=np.intp)
+        rule = (prm.guard == "program_scan", prm.candidate == "program",
+                prm.force_division == "program", float(prm.p), float(prm.l), float(prm.r),
+                light_exposure(prm),
+                unused if prm.guard == "program_scan" else _guard_table(prm.guard),
+                _PROGRAM_GUARD,
+                _program_candidate_table() if prm.candidate == "program"
+                else np.zeros((1, 1, 1), dtype=np.int8),
+                _SET_SIZE, _NTH_FACE, WEIGHT_TABLE, _ON_OR_BESIDE)
+        return CompiledMoves(move_face, rule)
 
     def goes_dormant(self, own_potential: np.ndarray, rng: np.random.Generator) -> np.ndarray:
         """Step 6."""

@@ -21,7 +21,7 @@ from physswarm.contract import MessageChannel, PerfectChannel, control_step
 from physswarm.hexgrid import HexGrid
 from physswarm.layout import start_cells
 from physswarm.snapshot import Scene, Snapshot
-from physswarm.view import LIGHT_LIT, LIGHT_NONE, LIGHT_SHADOWED, FaceView
+from physswarm.view import LIGHT_LIT, LIGHT_NONE, LIGHT_SHADOWED, FaceView, face_dots
 from physswarm.world import World
 
 _NEXT_FACE = (np.arange(6) + 1) % 6
@@ -57,6 +57,61 @@ def settle(cells, rank, stays, within_two, blocking, ahead):
         if ahead[i] >= 0:
             blocking[ahead[i]] = False
     return settled
+
+
+@numba.njit(cache=True)
+def act_one_at_a_time(kernel, rule, order, by_cell, cell, occupant, active, neighbours, wall,
+                      values, values_on_cell, dots, dots_on_cell, light_code, noise, draws):
+    """The moves with a compiled decision (`controllers.turing.CompiledMoves`): each module
+    decides on its view as it is and moves at once. `order` holds the modules in turn order,
+    or (`by_cell`, the program's revisiting sweep) the cells in sweep order, each visited module
+    acting: one that moved to a cell later in `order` acts again there, with its next set of
+    `draws` (sets of `noise`, reused after as many visits). `values` are the potentials it
+    reads, per module or (`values_on_cell`) per cell; `dots` its light, likewise. Returns how
+    many moved."""
+    occupied_at = np.zeros(6, dtype=np.bool_)
+    heard_value = np.zeros(6)
+    visits = np.zeros(cell.size, dtype=np.int64)
+    turn_of = np.full(occupant.size, -1, dtype=np.int64)
+    if by_cell:
+        for turn in range(order.size):
+            turn_of[order[turn]] = turn
+    moved = 0
+    for turn in range(order.size):
+        m = order[turn]
+        if by_cell:
+            m = occupant[m]
+            if m < 0 or not active[m]:
+                continue
+        here = cell[m]
+        occupied, empty, linked = 0, 0, 0
+        for k in range(6):
+            there = occupant[neighbours[here, k]]
+            occupied_at[k] = there >= 0 and active[there]
+            if occupied_at[k]:
+                occupied |= 1 << k
+                heard_value[k] = values[neighbours[here, k]] if values_on_cell else values[there]
+            else:
+                heard_value[k] = 0.0
+                if there < 0 and not wall[neighbours[here, k]]:
+                    empty |= 1 << k
+        for k in range(6):
+            if occupied_at[k] and occupied_at[(k + 1) % 6]:
+                linked |= 1 << k
+        own = values[here] if values_on_cell else values[m]
+        face = kernel(occupied, empty, linked, own, heard_value, occupied_at,
+                      dots[here] if dots_on_cell else dots[m], light_code[m], noise[m], rule)
+        if face < 0:
+            continue
+        target = neighbours[here, face]
+        occupant[here] = -1
+        occupant[target] = m
+        cell[m] = target
+        moved += 1
+        if by_cell and turn_of[target] > turn:
+            visits[m] += 1
+            noise[m] = draws[visits[m] % draws.shape[0], m]
+    return moved
 
 
 def program_sweep_ranks(grid: HexGrid) -> np.ndarray:
@@ -137,6 +192,7 @@ class LatticeSubstrate:
         self.program_light = p["light_frame"] == "program"
         self._program_light_table: tuple[np.ndarray, np.ndarray] | None = None
         self._ranks = program_sweep_ranks(grid)
+        self._sweep_cells = np.argsort(self._ranks, axis=1)  # the cells in each sweep's order
         self.step_number = 0  # the program's `iterate`: its sweep direction is this mod 4
         # the program's module number 1: its start cells are numbered by columns, then rows
         col, row = grid.col_row(self.cell[:n_active])
@@ -248,41 +304,69 @@ class LatticeSubstrate:
         if dormant.size:
             self._revive(dormant, rng)
         active = np.flatnonzero(self.active)
-        potential_of = self._potential_reader(exchanged)
-        revisit = self._revisit_noise(noise, rng) if self.revisit else None
-        self.moved = self._act_in_random_order(
-            active, self._turns(active, rng),
-            lambda rows: ctl.moves(self.view(rows), self.channel, potential_of(), noise[rows]),
-            revisit)
-        if self.potential_on_cell:
-            self.potential = np.where(self.active, potential_of(), 0.0)
+        on_cell = self._cell_potential(exchanged) if self.potential_on_cell else None
+        draws = self._revisit_draws(noise, rng) if self.revisit else None
+        compiled = getattr(ctl, "compiled_moves", None)
+        # The compiled loop needs every message to arrive (perfect hardware) and, to revisit,
+        # a sweep of cells (revisit with a random order acts again after the last turn).
+        if compiled and isinstance(self.channel, PerfectChannel) and (draws is None
+                                                                     or self.program_sweep):
+            self.moved = self._act_compiled(compiled(), active, on_cell, noise, draws, rng)
+        else:
+            def potential_of() -> np.ndarray:
+                return self.potential if on_cell is None else on_cell[self.cell]
 
-    def _revisit_noise(self, noise: np.ndarray, rng: np.random.Generator
-                       ) -> Callable[[np.ndarray], None]:
-        """What a module's next visit in the sweep decides with: new draws, as the program
-        draws anew at every visit. Drawn up front (REVISIT_DRAWS sets, reused after as many
-        visits) so that they do not depend on how the visits are batched into rounds."""
-        ctl = self.controller
-        sets = [noise.copy()] + [ctl.draw_move_noise(rng, self.n_modules)
-                                 for _ in range(REVISIT_DRAWS - 1)]
-        visits = np.zeros(self.n_modules, dtype=np.int64)
+            self.moved = self._act_in_random_order(
+                active, self._turns(active, rng),
+                lambda rows: ctl.moves(self.view(rows), self.channel, potential_of(), noise[rows]),
+                None if draws is None else self._revisit(noise, draws))
+        if on_cell is not None:
+            self.potential = np.where(self.active, on_cell[self.cell], 0.0)
+
+    def _act_compiled(self, moves, active: np.ndarray, on_cell: np.ndarray | None,
+                      noise: np.ndarray, draws: np.ndarray | None, rng: np.random.Generator
+                      ) -> int:
+        """The moves one module at a time in compiled code (`act_one_at_a_time`), by the
+        controller's compiled decision: the same moves as `_act_in_random_order`."""
+        if draws is not None:
+            order = self._sweep_cells[self.step_number % 4]
+        else:
+            order = active[np.argsort(self._turns(active, rng))]
+        if self.program_light and self.source is not None:
+            self._program_light(active)  # builds the table, read by cell
+            dots, dots_on_cell = self._program_light_table[1], True
+        else:
+            dots, dots_on_cell = face_dots(self.light_dir), False
+        values = self.potential if on_cell is None else on_cell
+        return act_one_at_a_time(moves.kernel, moves.rule, order, draws is not None, self.cell,
+                                 self.occupant, self.active, self.grid.neighbours, self.wall,
+                                 values, on_cell is not None, dots, dots_on_cell,
+                                 self.light_code, noise, noise[None] if draws is None else draws)
+
+    def _revisit_draws(self, noise: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+        """(REVISIT_DRAWS, n, k) what a module's visits in the sweep decide with, in turn:
+        new draws, as the program draws anew at every visit. Drawn up front (and reused after
+        as many visits) so that they do not depend on how the visits are batched into rounds."""
+        return np.stack([noise.copy()] + [self.controller.draw_move_noise(rng, self.n_modules)
+                                          for _ in range(REVISIT_DRAWS - 1)])
+
+    @staticmethod
+    def _revisit(noise: np.ndarray, draws: np.ndarray) -> Callable[[np.ndarray], None]:
+        """For `_act_in_random_order`: movers about to act again take their next draws."""
+        visits = np.zeros(noise.shape[0], dtype=np.int64)
 
         def revisit(movers: np.ndarray) -> None:
             visits[movers] += 1
-            for k in np.unique(visits[movers] % REVISIT_DRAWS):
-                these = movers[visits[movers] % REVISIT_DRAWS == k]
-                noise[these] = sets[k][these]
+            noise[movers] = draws[visits[movers] % REVISIT_DRAWS, movers]
         return revisit
 
-    def _potential_reader(self, exchanged: np.ndarray) -> Callable[[], np.ndarray]:
-        """What the modules' potentials are as the moves go on: each module's own, or (with
-        potential_on = "cell") the value left on the cell it now stands on, -0 on cells
-        that held no active module at the exchange."""
-        if not self.potential_on_cell:
-            return lambda: self.potential
+    def _cell_potential(self, exchanged: np.ndarray) -> np.ndarray:
+        """(size,) the potentials left on the cells at the exchange (potential_on = "cell"):
+        a module reads the value of the cell it now stands on; cells that held no active
+        module hold -0."""
         on_cell = np.full(self.grid.size, -0.0)
         on_cell[self.cell[exchanged]] = self.potential[exchanged]
-        return lambda: on_cell[self.cell]
+        return on_cell
 
     def _revive(self, dormant: np.ndarray, rng: np.random.Generator) -> None:
         """Revival of the dormant modules: all at once, or (revival = "sweep") in the program's

@@ -83,20 +83,39 @@ class SequentialLattice(LatticeSubstrate):
         return moved
 
 
+class Vectorised:
+    """The controller without its compiled decision: the lattice moves it in numpy rounds."""
+
+    def __init__(self, inner):
+        self.inner = inner
+
+    def __getattr__(self, name):
+        if name == "compiled_moves":
+            raise AttributeError(name)
+        return getattr(self.inner, name)
+
+
 @pytest.mark.parametrize("params", [dict(), dict(q=0.2, light=False, R=4), dict(wall=True, r=3),
                                     dict(compat="program"),
-                                    dict(compat="program", q=0.2, light=False, R=4)])
-def test_rounds_give_exactly_the_one_at_a_time_result(params):
+                                    dict(compat="program", q=0.2, light=False, R=4),
+                                    dict(compat="program", revisit=False, wall=True),
+                                    dict(sweep_order="program", candidate="program"),
+                                    dict(sweep_order="program", revisit=True, guard="program_scan")])
+def test_rounds_and_the_compiled_loop_give_exactly_the_one_at_a_time_result(params):
     world = worlds.validate(params)
-    fast = make_substrate("lattice", world, np.random.default_rng(7))
-    slow = SequentialLattice(world, fast.controller, np.random.default_rng(7))
-    rng_fast, rng_slow = np.random.default_rng(8), np.random.default_rng(8)
-    for _ in range(40):
-        fast.step(rng_fast)
-        slow.step(rng_slow)
-        assert fast.moved == slow.moved
-        np.testing.assert_array_equal(fast.cell, slow.cell)
-        np.testing.assert_array_equal(fast.active, slow.active)
+    compiled = make_substrate("lattice", world, np.random.default_rng(7))
+    rounds = LatticeSubstrate(world, Vectorised(compiled.controller), np.random.default_rng(7))
+    slow = SequentialLattice(world, Vectorised(compiled.controller), np.random.default_rng(7))
+    rngs = [np.random.default_rng(8) for _ in range(3)]
+    for _ in range(60):
+        for sub, rng in zip((compiled, rounds, slow), rngs):
+            sub.step(rng)
+        for sub in (compiled, rounds):
+            assert sub.moved == slow.moved
+            np.testing.assert_array_equal(sub.cell, slow.cell)
+            np.testing.assert_array_equal(sub.active, slow.active)
+            np.testing.assert_array_equal(sub.potential, slow.potential)
+    assert compiled.moved > 0
 
 
 def test_modules_keep_to_cells_and_out_of_walls():

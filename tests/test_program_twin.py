@@ -220,10 +220,12 @@ def test_first_module_is_the_first_start_cell_by_columns():
 def test_potential_stays_on_the_cell():
     sub = dormant_line(potential_on="cell")
     sub.potential[0] = 3.0
-    read = sub._potential_reader(np.array([0]))
-    assert read()[0] == 3.0 and np.signbit(read()[1])  # a cell empty at the exchange: -0
+    on_cell = sub._cell_potential(np.array([0]))
+    read = on_cell[sub.cell]
+    assert read[0] == 3.0 and np.signbit(read[1])  # a cell empty at the exchange: -0
     sub.cell[0], sub.cell[1] = sub.cell[1], sub.cell[0]  # swap: the values stay behind
-    assert read()[1] == 3.0 and np.signbit(read()[0])
+    read = on_cell[sub.cell]
+    assert read[1] == 3.0 and np.signbit(read[0])
 
 
 def test_exchange_first_reader_is_ranked_by_the_program_sweep():

@@ -1,5 +1,6 @@
 """The controller's pieces, each against values worked out by hand."""
 
+import dataclasses
 from math import comb
 
 import numpy as np
@@ -9,7 +10,7 @@ from conftest import ScriptedRng, face_view, lattice_view
 from physswarm.contract import PerfectChannel
 from physswarm.controllers import turing
 from physswarm.controllers.turing import TuringParams
-from physswarm.view import LIGHT_LIT, LIGHT_NONE, LIGHT_SHADOWED
+from physswarm.view import LIGHT_LIT, LIGHT_NONE, LIGHT_SHADOWED, face_dots
 
 # --- token exchange ------------------------------------------------------------------------
 
@@ -82,6 +83,23 @@ def test_program_variant_gives_a_neighbour_only_to_its_first_reader():
     view = lattice_view([(5, 4), (6, 4), (7, 4)])  # A and C both read B; A comes first
     counts = exchange(view, [[0], [3], [3]], X=4, rounds=1, exchange="program")
     np.testing.assert_array_equal(counts, [[0, 1, 0, 0], [0, 1, 0, 0], [0, 0, 0, 0]])
+
+
+def test_program_variant_on_a_crowd_matches_a_by_hand_reading(rng):
+    # 40 modules reading random rows (40: nothing) over 6 rounds, scan ranks shuffled: each
+    # round the buffer (never cleared) gains, for each row read, its reader first by rank only
+    n, rounds, X = 40, 6, 8
+    sources = rng.integers(0, n + 1, size=(n, rounds))
+    rank = rng.permutation(n)
+    counts = np.zeros((n + 1, X))
+    counts[:n, 0] = 1
+    buffer = np.zeros_like(counts)
+    for t in range(rounds):
+        for s in set(sources[:, t]) - {n}:
+            first = min(np.flatnonzero(sources[:, t] == s), key=lambda i: rank[i])
+            buffer[first, 1:] += counts[s, :-1]
+        counts = buffer.copy()
+    np.testing.assert_array_equal(turing._program_exchange_rounds(sources, rank, X), counts)
 
 
 def test_dormant_and_outside_modules_hold_no_tokens():
@@ -191,6 +209,41 @@ def test_modules_without_positive_potential_never_move():
     P = np.array([0.0, -1.0, 5.0])
     faces = turing.choose_moves(view, PerfectChannel(), P, np.array([[0.5, 1.0]] * 2), TuringParams(p=0, r=10))
     np.testing.assert_array_equal(faces, [-1, -1])
+
+
+@pytest.mark.parametrize("guard", ["every", "program", "program_scan"])
+@pytest.mark.parametrize("candidate", ["uniform", "program"])
+@pytest.mark.parametrize("force_division", ["positive", "program"])
+@pytest.mark.parametrize("sensed_dots", [False, True])
+def test_compiled_decision_is_choose_moves_to_the_bit(rng, guard, candidate, force_division,
+                                                     sensed_dots):
+    # random faces, potentials (with 0, -0 and negatives: the program's force divides by
+    # them), light (with the view's own dots, rounded so that two faces tie for the
+    # brightest) and exposure: one module at a time, the compiled kernel answers as the
+    # vectorised rule does for every row
+    n = 3000
+    occ = rng.random((n, 6)) < 0.45
+    blocked = ~occ & (rng.random((n, 6)) < 0.2)
+    linked = occ & np.roll(occ, -1, axis=1) & (rng.random((n, 6)) < 0.9)
+    neighbour = np.where(occ, rng.integers(0, n, size=(n, 6)), -1)
+    angle = rng.uniform(0, 2 * np.pi, n)
+    view = face_view(neighbour, blocked, linked, np.stack([np.cos(angle), np.sin(angle)], 1),
+                     rng.integers(0, 3, n))
+    if sensed_dots:
+        view = dataclasses.replace(view, light_dots=np.round(face_dots(view.light_dir), 1))
+    P = rng.choice([0.0, -0.0, -1.2, 0.4, 1.6, 2.0, 3.8, 6.0], size=n)
+    prm = TuringParams(p=8, l=10, r=1, guard=guard, candidate=candidate,
+                       force_division=force_division, shadow_transmission=0.5)
+    noise = turing.draw_move_noise(rng, n, prm)
+    expected = turing.choose_moves(view, PerfectChannel(), P, noise, prm)
+    moves = turing.TuringController({**vars(prm)}).compiled_moves()
+    bits = [turing.face_bits(f) for f in (view.occupied, view.empty, view.linked)]
+    heard_value, heard = PerfectChannel().read(view, P)
+    dots = view.light_dots if sensed_dots else face_dots(view.light_dir)
+    got = [moves.kernel(bits[0][i], bits[1][i], bits[2][i], P[i], heard_value[i], heard[i],
+                        dots[i], view.light[i], noise[i], moves.rule) for i in range(n)]
+    np.testing.assert_array_equal(got, expected)
+    assert (expected >= 0).sum() > n // 10  # the case is not all stays
 
 
 # --- revival, dormancy, dormant walk ----------------------------------------------------------
