@@ -166,6 +166,20 @@ def program_wall_shadow(grid: HexGrid, wall: np.ndarray, light_source) -> np.nda
     return shade
 
 
+#: The cells the program's goal test counts (its countAround at radius 1, which weighs a row
+#: step as sqrt(3)/2), as (column, row) offsets from the source's cell in index terms.
+PROGRAM_GOAL_OFFSETS = ((0, 0), (1, 0), (-1, 0), (0, 1), (0, -1))
+
+
+def program_goal_points(grid: HexGrid, light_source) -> np.ndarray:
+    """(5, 2) the centres of the program's goal cells around the (1-based) light source: two
+    of the six cells around it, one above and one below, do not count."""
+    col, row = (v - 1 for v in light_source)
+    cells = [grid.cell((col + dc) % grid.width, (row + dr) % grid.height)
+             for dc, dr in PROGRAM_GOAL_OFFSETS]
+    return grid.centres(np.array(cells))
+
+
 class LatticeSubstrate:
     """Cells, walls and modules of one lattice world; `step` runs one time step.
 
@@ -211,7 +225,9 @@ class LatticeSubstrate:
                                               grid.centres(wall_cells), 0.5))
         self.scene = Scene(size=world.extent, walls=world.wall_rects(),
                            light=None if self.source is None else tuple(self.source),
-                           reach_radius=REACH_RADIUS)
+                           reach_radius=REACH_RADIUS,
+                           goal_points=program_goal_points(grid, world.light_source)
+                           if self.source is not None and p["goal_cells"] == "program" else None)
         hardware.fit(self, world.params, rng)
 
     @property

@@ -76,11 +76,20 @@ def group_sizes(snapshot: Snapshot) -> np.ndarray:
     return np.sort(np.bincount(labels[labels >= 0]))[::-1]
 
 
+#: How close to a goal point a module centre counts as on it (cell centres are exact).
+GOAL_TOLERANCE = 1e-6
+
+
 def light_reached(snapshot: Snapshot, scene: Scene) -> bool:
-    """True when an active module is on the light (within the scene's reach radius)."""
+    """True when an active module is on the light (within the scene's reach radius, or on one
+    of its goal points)."""
     if scene.light is None or not snapshot.active.any():
         return False
-    d = np.linalg.norm(snapshot.positions[snapshot.active] - np.asarray(scene.light), axis=1)
+    active = snapshot.positions[snapshot.active]
+    if scene.goal_points is not None:
+        d = np.linalg.norm(active[:, None] - scene.goal_points[None], axis=2)
+        return bool(d.min() <= GOAL_TOLERANCE)
+    d = np.linalg.norm(active - np.asarray(scene.light), axis=1)
     return bool(d.min() <= scene.reach_radius)
 
 

@@ -21,6 +21,9 @@ class Scene:
     light:        (x, y) of the light source, or None.
     reach_radius: a run has reached the light when an active module centre is this close to it.
     radius:       module radius (0.5 = cells/disks of one diameter).
+    goal_points:  (k, 2) or None: when given, the light is reached only with an active module
+                  centre on one of these points (the lattice's program goal cells), not
+                  anywhere within reach_radius.
     """
 
     size: tuple[float, float]
@@ -28,6 +31,7 @@ class Scene:
     light: tuple[float, float] | None
     reach_radius: float
     radius: float = 0.5
+    goal_points: np.ndarray | None = None
 
 
 @dataclass(frozen=True)

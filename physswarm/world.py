@@ -126,6 +126,10 @@ SIMULATOR_KEYS: dict[str, Key] = {
                        "light direction in the plane, or in cell-index coordinates with the "
                        "program's face vectors (its west face half length on even rows, its "
                        "east face on odd rows)"),
+    "goal_cells": Key(str, "hex", "'hex' or 'program'", one_of("hex", "program"),
+                      "the light is reached on the source's cell or any of the six around it "
+                      "(hex), or only on the 5 the program's goal test counts: the source's, "
+                      "east, west, and straight above and below in cell-index terms (program)"),
     # run
     # every step keeps its metrics row in memory (~1 KB): a million is a few hundred MB
     "steps": Key(int, 10000, "integer 1..1000000", lambda v: 1 <= v <= 1_000_000,
@@ -137,7 +141,8 @@ SIMULATOR_KEYS: dict[str, Key] = {
 #: The lattice behaviours `compat = "program"` turns on (the controller's are its
 #: ``PROGRAM_COMPAT``); none of them has a meaning on disks.
 PROGRAM_COMPAT = {"sweep_order": "program", "revisit": True, "revival": "sweep",
-                  "revival_ignores_first": True, "potential_on": "cell", "light_frame": "program"}
+                  "revival_ignores_first": True, "potential_on": "cell", "light_frame": "program",
+                  "goal_cells": "program"}
 LATTICE_ONLY = ("compat", *PROGRAM_COMPAT)
 
 

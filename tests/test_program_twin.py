@@ -20,7 +20,7 @@ from physswarm.view import LIGHT_LIT, FaceView
 PROGRAM_KEYS = {"sweep_order": "program", "revisit": True, "revival": "sweep",
                 "revival_ignores_first": True, "potential_on": "cell", "light_frame": "program",
                 "exchange": "program", "guard": "program_scan", "candidate": "program",
-                "force_division": "program"}
+                "force_division": "program", "goal_cells": "program"}
 
 
 def substrate(seed=0, **params):
@@ -239,6 +239,20 @@ def test_exchange_first_reader_is_ranked_by_the_program_sweep():
 # --- the preset, the physics substrate, byte-identity -------------------------------------
 
 
+@pytest.mark.parametrize("goal_cells", ["hex", "program"])
+def test_program_goal_counts_five_of_the_seven_cells(goal_cells):
+    # the source at (20, 51), 1-based: 0-based row 50 is even, so the six around it are
+    # east and west, (19, 50) and (20, 50) above, (19, 52) and (20, 52) below; the program's
+    # countAround counts only those straight above and below in index terms, (20, 50), (20, 52)
+    sub = substrate(R=0, start=[60, 60], light_source=[20, 51], goal_cells=goal_cells)
+    counted = {(20, 51), (21, 51), (19, 51), (20, 50), (20, 52)}
+    for col, row in counted | {(19, 50), (19, 52), (18, 51), (20, 49)}:
+        sub.cell[0] = sub.grid.cell(col - 1, row - 1)
+        reached = metrics.light_reached(sub.snapshot(0), sub.scene)
+        on_hex = np.linalg.norm(sub.grid.centres(sub.cell[:1])[0] - sub.source) <= 1.0 + 1e-6
+        assert reached == ((col, row) in counted if goal_cells == "program" else on_hex)
+
+
 def test_compat_turns_every_behaviour_on_unless_set_alone():
     world = worlds.load("light", ["compat=program"])
     assert {k: world.params[k] for k in PROGRAM_KEYS} == PROGRAM_KEYS
@@ -248,7 +262,8 @@ def test_compat_turns_every_behaviour_on_unless_set_alone():
 
 
 @pytest.mark.parametrize("override", ["compat=program", "revisit=true", 'light_frame="program"',
-                                      'potential_on="cell"', 'sweep_order="program"'])
+                                      'potential_on="cell"', 'sweep_order="program"',
+                                      'goal_cells="program"'])
 def test_physics_refuses_lattice_only_program_behaviours(override):
     world = worlds.load("light", [override])
     key = override.split("=")[0]
