@@ -1,7 +1,8 @@
 """Video writers: H.264 MP4 through imageio-ffmpeg's ffmpeg, or OpenCV's mp4v MP4.
 
 `resolve_codec` picks and checks the codec before a run starts, so an unavailable one is an
-error up front. Writers take RGB uint8 frames, write to ``NAME.part.mp4`` and rename it to the
+error up front. Writers take RGB uint8 frames (H.264 frames go to ffmpeg from a thread of their
+own, so that the run goes on while ffmpeg encodes on another core), write to ``NAME.part.mp4`` and rename it to the
 final path on `close()`; closing after Ctrl-C gives a complete, playable file of the frames
 written so far. The part file is claimed (`physswarm.files.Claim`) while it is written, so a
 second run given the same video refuses at once; a video that fails, or got no frame, is
@@ -11,9 +12,11 @@ removed, never left as a file that cannot be opened.
 from __future__ import annotations
 
 import os
+import queue
 import subprocess
 import sys
 import tempfile
+import threading
 from functools import lru_cache
 from pathlib import Path
 
@@ -31,6 +34,8 @@ class CodecError(ValueError):
 
 
 _NO_H264 = "codec 'h264' needs imageio-ffmpeg with libx264: pip install 'physswarm[video]'"
+#: Frames waiting for ffmpeg before `VideoWriter.write` waits too (2 MB each at the default size).
+PIPE_FRAMES = 8
 
 
 @lru_cache(maxsize=None)
@@ -96,7 +101,7 @@ class VideoWriter:
         self.frames = 0
         self.written = False  # the file is complete at `path`
         self._part = self.path.with_name(self.path.stem + ".part.mp4")
-        self._proc = self._cv = None
+        self._proc = self._cv = self._pump = None
         self._made = make_folders(self.path.parent)
         try:
             self._claim = Claim(self._part, f"video '{self.path}'", lock_file=False)
@@ -139,6 +144,33 @@ class VideoWriter:
         # the pipe so that ffmpeg finishes the file properly.
         self._proc = subprocess.Popen(cmd, stdin=subprocess.PIPE, stdout=subprocess.DEVNULL,
                                       stderr=self._log, start_new_session=True)
+        # A write to the pipe waits while ffmpeg encodes the frame before: a thread does the
+        # waiting (signals reach only the main thread, so no frame is cut off half-written).
+        self._frames: queue.Queue[bytes | None] = queue.Queue(PIPE_FRAMES)
+        self._pipe_broken = False
+        self._pump = threading.Thread(target=self._feed_ffmpeg, name="ffmpeg feed", daemon=True)
+        self._pump.start()
+
+    def _feed_ffmpeg(self) -> None:
+        """The feed thread: frames from the queue to ffmpeg's stdin, until None; after a broken
+        pipe, the rest are dropped (`write` and `close` then report ffmpeg's failure)."""
+        while True:
+            data = self._frames.get()
+            try:
+                if data is None:
+                    return
+                if not self._pipe_broken:
+                    self._proc.stdin.write(data)
+            except (BrokenPipeError, ValueError):
+                self._pipe_broken = True  # ffmpeg is gone (ValueError: stdin closed)
+            finally:
+                self._frames.task_done()
+
+    def _stop_feed(self) -> None:
+        if self._pump is not None:
+            self._frames.put(None)
+            self._pump.join()
+            self._pump = None
 
     def write(self, frame: np.ndarray) -> None:
         """Append one (height, width, 3) uint8 RGB frame."""
@@ -147,11 +179,10 @@ class VideoWriter:
                              f"({self.size[1]}, {self.size[0]}, 3) uint8")
         with signals_deferred():
             if self.codec == "h264":
-                try:
-                    self._proc.stdin.write(np.ascontiguousarray(frame).data)
-                except BrokenPipeError:
+                if self._pipe_broken:
                     raise OSError(f"ffmpeg stopped while writing '{self.path}': "
-                                  f"{self._ffmpeg_log()}") from None
+                                  f"{self._ffmpeg_log()}")
+                self._frames.put(frame.tobytes())  # a copy: the renderer reuses its buffer
             else:
                 self._cv.write(np.ascontiguousarray(frame[..., ::-1]))
             self.frames += 1
@@ -183,6 +214,7 @@ class VideoWriter:
         self._closed = True
         if self._proc is not None:
             self._proc.kill()
+            self._stop_feed()
         try:
             self._finish_encoder()
         except OSError:
@@ -192,6 +224,7 @@ class VideoWriter:
 
     def _finish_encoder(self) -> None:
         if self._proc is not None:
+            self._stop_feed()
             try:
                 self._proc.stdin.close()
             except BrokenPipeError:

@@ -96,41 +96,53 @@ def test_mp4v_path_gives_an_mp4v_stream(tmp_path):
 
 
 class HalfwaySigint:
-    """Stands in for ffmpeg's stdin: Ctrl-C arrives when half of a frame is written, sent to the
-    process ("signal") or, as when it came in just before the write, already caught by Python,
-    which then calls the handler in place at that point ("pending")."""
+    """Stands in for ffmpeg's stdin: Ctrl-C arrives when half of a frame is written."""
 
-    def __init__(self, how: str):
-        self.received, self.how = b"", how
+    def __init__(self):
+        self.received = b""
 
     def write(self, data):
         data = bytes(data)
         self.received += data[: len(data) // 2]
-        if self.how == "signal":
-            signal.raise_signal(signal.SIGINT)
-        else:
-            signal.getsignal(signal.SIGINT)(signal.SIGINT, None)
+        signal.raise_signal(signal.SIGINT)
         self.received += data[len(data) // 2 :]
 
 
 @needs_h264
-@pytest.mark.parametrize("how", ["signal", "pending"])
-def test_ctrl_c_during_a_write_lets_the_frame_finish(tmp_path, how):
+def test_ctrl_c_while_ffmpeg_takes_a_frame_does_not_cut_it(tmp_path):
+    # the frame goes to ffmpeg from the writer's feed thread, which signals never reach: the
+    # run is told in the main thread, and the frame goes on to the end
     writer = VideoWriter(tmp_path / "v.mp4", SIZE, 10.0, "h264")
-    real, fake = writer._proc.stdin, HalfwaySigint(how)
+    real, fake = writer._proc.stdin, HalfwaySigint()
     frame = two_colour_frame(0)
     handler = signal.signal(signal.SIGINT, signal.default_int_handler)
     try:
         writer._proc.stdin = fake
         with pytest.raises(KeyboardInterrupt):
             writer.write(frame)
+            time.sleep(10)  # the signal comes from the feed thread, meanwhile
     finally:
         signal.signal(signal.SIGINT, handler)
-        writer._proc.stdin = real
+    writer._frames.join()  # the feed thread is done with the frame
+    writer._proc.stdin = real
     assert fake.received == frame.tobytes() and writer.frames == 1
     writer.write(frame)
     writer.close()
     assert read_video(tmp_path / "v.mp4")[1]["count"] == 1
+
+
+@needs_h264
+def test_ffmpeg_gone_is_an_error_naming_the_video(tmp_path):
+    writer = VideoWriter(tmp_path / "v.mp4", SIZE, 10.0, "h264")
+    writer.write(two_colour_frame(0))
+    writer._proc.kill()
+    with pytest.raises(OSError, match="ffmpeg .*v.mp4"):
+        for i in range(50):  # the feed thread finds the pipe broken within a frame or two
+            writer.write(two_colour_frame(i))
+            time.sleep(0.02)
+        writer.close()
+    writer.abort()
+    assert not list(tmp_path.iterdir())
 
 
 def test_bad_frames_and_sizes_are_refused(tmp_path):
