@@ -69,6 +69,10 @@ class Controller(Protocol):
     keys it reads, with their defaults and allowed ranges. Faces are numbered as in
     `physswarm.view`; a face choice is 0..5, or -1 for "stay". Methods called with a view return
     one value per row of the view.
+
+    A controller may also offer ``compiled_moves()``: its `moves` for one module at a time, as a
+    numba function (see `physswarm.controllers.turing.CompiledMoves`), which the lattice then
+    calls from its own compiled loop; it must answer as `moves` does.
     """
 
     name: str

@@ -1,16 +1,19 @@
 """The paper's own world: modules on a periodic 100 x 100 odd-r hex lattice.
 
 One time step follows ``shared/spec/reference-model.md`` in the phases of
-`physswarm.contract.control_step`. In the dormant walk and the moves, modules act one at a time in a fresh
-random order; the sequence is run in rounds of modules that are more than two cells from every
-module still waiting before them. A move changes only cells within one of the mover, so a
-module's view (its six faces) can be changed only by a mover within two cells: each round gives
-exactly the result of acting one at a time in that order, with numpy doing a round at once.
-"""
+`physswarm.contract.control_step`. In the dormant walk and the moves, modules act one at a time
+in a fresh random order (or the program's sweep). With a controller that offers its decision
+compiled, the moves run so in one compiled loop. Otherwise the sequence is run in rounds of
+modules that are more than two cells from every module still waiting before them. A move
+changes only cells within one of the mover, so a module's view (its six faces) can be changed
+only by a mover within two cells: each round gives exactly the result of acting one at a time
+in that order, with numpy doing a round at once. That fails when a module can act again later
+in the same sweep (`revisit`), so those moves go one module at a time."""
 
 from __future__ import annotations
 
 import dataclasses
+import heapq
 from typing import Callable
 
 import numba
@@ -32,11 +35,9 @@ REVISIT_DRAWS = 4
 
 
 @numba.njit(cache=True)
-def settle(cells, rank, stays, within_two, blocking, ahead):
+def settle(cells, rank, stays, within_two, blocking):
     """Which waiting modules can act now: those with no earlier waiting module within two
     cells that moves or is itself unsettled. A scan in turn order, marking cells that block.
-    A settled mover that will act again later in the sweep (`ahead`: its target cell, else -1)
-    also blocks around its target, so that nobody after that turn acts before it.
 
     `blocking` is an all-False scratch grid and is left all-False.
     """
@@ -50,12 +51,8 @@ def settle(cells, rank, stays, within_two, blocking, ahead):
                 break
         settled[i] = not blocked
         blocking[cells[i]] = blocked or not stays[i]
-        if not blocked and ahead[i] >= 0:
-            blocking[ahead[i]] = True
     for i in range(n):
         blocking[cells[i]] = False
-        if ahead[i] >= 0:
-            blocking[ahead[i]] = False
     return settled
 
 
@@ -395,7 +392,7 @@ class LatticeSubstrate:
         while waiting.size:
             revives = ctl.revives(self._revival_view(waiting))
             settled = settle(self.cell[waiting], turn, ~revives, self.grid.within_two,
-                             self._blocking, np.full(waiting.size, -1))
+                             self._blocking)
             self.active[waiting[settled & revives]] = True
             waiting, turn = waiting[~settled], turn[~settled]
 
@@ -420,39 +417,56 @@ class LatticeSubstrate:
                              revisit: Callable[[np.ndarray], None] | None = None) -> int:
         """Let `modules` act one at a time, `modules[i]` at turn `order[i]`; returns how many moved.
 
-        `order` holds distinct turns (a permutation, or sweep ranks). With `revisit` (program
-        sweep only), a module that moves to a cell later in the sweep acts again at that
-        cell's turn, `revisit(movers)` being told first. `decide(rows)` returns
+        `order` holds distinct turns (a permutation, or sweep ranks). `decide(rows)` returns
         the face each of `rows` moves through (-1: stays), judged on the configuration as it is.
         Each round decides all waiting modules at once and settles every module whose earlier
         waiting modules within two cells all stay and are settled: its decision is then the one
         it would take at its own turn. Settled movers are more than two cells apart and move
         together; the others decide again, on the new configuration, in the next round.
+        With `revisit`, see `_act_with_revisits`.
         """
+        if revisit is not None:
+            return self._act_with_revisits(modules, order, decide, revisit)
         waiting, turn, moved = modules, order, 0
         while waiting.size:
             faces = decide(waiting)
             stays = faces < 0
-            targets = self.grid.neighbours[self.cell[waiting], np.maximum(faces, 0)]
-            ahead = np.full(waiting.size, -1)
-            if revisit is not None:
-                ahead = np.where(~stays & (self._sweep_rank()[targets] > turn), targets, -1)
             settled = settle(self.cell[waiting], turn, stays, self.grid.within_two,
-                             self._blocking, ahead)
+                             self._blocking)
             go = settled & ~stays
             movers = waiting[go]
-            target = targets[go]
+            target = self.grid.neighbours[self.cell[movers], faces[go]]
             self.occupant[self.cell[movers]] = -1
             self.occupant[target] = movers
             self.cell[movers] = target
             moved += movers.size
-            again = np.zeros(0, dtype=np.int64)
-            if revisit is not None and movers.size:
-                ahead = self._sweep_rank()[target] > turn[go]
-                again = movers[ahead]
-                revisit(again)
-            waiting = np.concatenate([waiting[~settled], again])
-            turn = np.concatenate([turn[~settled], self._sweep_rank()[self.cell[again]]])
+            waiting, turn = waiting[~settled], turn[~settled]
+        return moved
+
+    def _act_with_revisits(self, modules: np.ndarray, order: np.ndarray,
+                           decide: Callable[[np.ndarray], np.ndarray],
+                           revisit: Callable[[np.ndarray], None]) -> int:
+        """`_act_in_random_order` where a module that moves to a cell later in the program's
+        sweep acts again at that cell's turn (`revisit(movers)` told first): one module at a
+        time. Rounds are not exact here: a module not yet settled may move, and move again,
+        further than the two cells a round's settling looks around it."""
+        queue = list(zip(order.tolist(), modules.tolist()))
+        heapq.heapify(queue)
+        moved = 0
+        while queue:
+            turn, module = heapq.heappop(queue)
+            row = np.array([module])
+            face = decide(row)[0]
+            if face < 0:
+                continue
+            target = self.grid.neighbours[self.cell[module], face]
+            self.occupant[self.cell[module]] = -1
+            self.occupant[target] = module
+            self.cell[module] = target
+            moved += 1
+            if self._sweep_rank()[target] > turn:
+                revisit(row)
+                heapq.heappush(queue, (int(self._sweep_rank()[target]), module))
         return moved
 
     # --- what the outside world sees ---------------------------------------------------------

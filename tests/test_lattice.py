@@ -118,6 +118,23 @@ def test_rounds_and_the_compiled_loop_give_exactly_the_one_at_a_time_result(para
     assert compiled.moved > 0
 
 
+def test_revisited_modules_that_move_again_act_in_sweep_order():
+    # With the potential on the module, a module the sweep visits again may move again, two
+    # cells or more in its step. Rounds once let a module three rows away settle first (here at
+    # step 101: module 75 took the cell module 15 reaches at its second visit, two turns
+    # earlier in the sweep); the moves must be the one-at-a-time loop's.
+    world = worlds.load("light", ["compat=program", 'potential_on="module"'])
+    compiled = make_substrate("lattice", world, np.random.default_rng(0))
+    rounds = LatticeSubstrate(world, Vectorised(compiled.controller), np.random.default_rng(0))
+    slow = SequentialLattice(world, Vectorised(compiled.controller), np.random.default_rng(0))
+    rngs = [np.random.default_rng(0) for _ in range(3)]
+    for _ in range(105):
+        for sub, rng in zip((compiled, rounds, slow), rngs):
+            sub.step(rng)
+        for sub in (compiled, rounds):
+            np.testing.assert_array_equal(sub.cell, slow.cell)
+
+
 def test_modules_keep_to_cells_and_out_of_walls():
     sub = substrate(seed=3, wall=True, wall_x=[70, 74], start=[85, 50], q=0.05)
     rng = np.random.default_rng(3)
