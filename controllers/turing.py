@@ -22,7 +22,7 @@ import numpy as np
 
 from physswarm.contract import MessageChannel
 from physswarm.keys import Key, one_of
-from physswarm.view import FACES, LIGHT_LIT, LIGHT_SHADOWED, FaceView, face_dots
+from physswarm.view import FACE_DIRECTIONS, FACES, LIGHT_LIT, LIGHT_SHADOWED, FaceView
 
 #: Weight of a neighbour on face k for a move through face d, by (k - d) mod 6: neighbours
 #: beside the target pull (+0.866), those behind hold back (-0.866, -1). (k = d is empty.)
@@ -397,7 +397,7 @@ def light_term(view: FaceView, target: np.ndarray, params: TuringParams) -> np.n
     face f: a target on f or beside it gains v_max * l, any other loses v_max / l. The dot
     products are the view's `light_dots` when the substrate gives them.
     """
-    dots = face_dots(view.light_dir) if view.light_dots is None else view.light_dots
+    dots = view.light_dir @ FACE_DIRECTIONS.T if view.light_dots is None else view.light_dots
     best = dots.argmax(axis=1)
     v_max = np.maximum(np.take_along_axis(dots, best[:, None], axis=1)[:, 0], 0.0)
     term = np.where(_ON_OR_BESIDE[(target - best) % FACES], v_max * params.l, -v_max / params.l)
@@ -472,7 +472,7 @@ class CompiledMoves(NamedTuple):
     after another (the lattice), to call from its own compiled loop. ``kernel(occupied, empty,
     linked, own, neighbour_potential, heard, dots, light, noise, rule)`` reads one module's
     faces (face bits), its own potential, what it heard from each face ((6,) values and
-    flags), its light (`face_dots` (6,) and exposure code) and its `draw_move_noise` row, and
+    flags), its light (the dot products of `light_term`, (6,), and exposure code) and its `draw_move_noise` row, and
     returns its face, -1 to stay; `rule` holds the parameters and tables it decides by."""
 
     kernel: object

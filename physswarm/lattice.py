@@ -24,7 +24,7 @@ from physswarm.contract import MessageChannel, PerfectChannel, control_step
 from physswarm.hexgrid import HexGrid
 from physswarm.layout import start_cells
 from physswarm.snapshot import Scene, Snapshot
-from physswarm.view import LIGHT_LIT, LIGHT_NONE, LIGHT_SHADOWED, FaceView, face_dots
+from physswarm.view import LIGHT_LIT, LIGHT_NONE, LIGHT_SHADOWED, FaceView
 from physswarm.world import World
 
 _NEXT_FACE = (np.arange(6) + 1) % 6
@@ -320,10 +320,14 @@ class LatticeSubstrate:
         on_cell = self._cell_potential(exchanged) if self.potential_on_cell else None
         draws = self._revisit_draws(noise, rng) if self.revisit else None
         compiled = getattr(ctl, "compiled_moves", None)
-        # The compiled loop needs every message to arrive (perfect hardware) and, to revisit,
-        # a sweep of cells (revisit with a random order acts again after the last turn).
-        if compiled and isinstance(self.channel, PerfectChannel) and (draws is None
-                                                                     or self.program_sweep):
+        # The compiled loop needs every message to arrive (perfect hardware), the light's face
+        # dot products from the cells (the program's frame) or no light (the plane's are a
+        # matrix product in numpy, whose rounding, and so the faces it ties, depends on the rows
+        # computed together: a loop could not give the rounds' bits), and, to revisit, a sweep
+        # of cells (revisit with a random order acts again after the last turn).
+        if (compiled and isinstance(self.channel, PerfectChannel)
+                and (self.program_light or self.source is None)
+                and (draws is None or self.program_sweep)):
             self.moved = self._act_compiled(compiled(), active, on_cell, noise, draws, rng)
         else:
             def potential_of() -> np.ndarray:
@@ -345,11 +349,11 @@ class LatticeSubstrate:
             order = self._sweep_cells[self.step_number % 4]
         else:
             order = active[np.argsort(self._turns(active, rng))]
-        if self.program_light and self.source is not None:
+        if self.source is not None:
             self._program_light(active)  # builds the table, read by cell
             dots, dots_on_cell = self._program_light_table[1], True
         else:
-            dots, dots_on_cell = face_dots(self.light_dir), False
+            dots, dots_on_cell = np.zeros((self.n_modules, 6)), False
         values = self.potential if on_cell is None else on_cell
         return act_one_at_a_time(moves.kernel, moves.rule, order, draws is not None, self.cell,
                                  self.occupant, self.active, self.grid.neighbours, self.wall,

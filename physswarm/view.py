@@ -23,13 +23,6 @@ FACE_DIRECTIONS = np.stack([np.cos(FACE_ANGLES), np.sin(FACE_ANGLES)], axis=1)
 
 
 
-def face_dots(light_dir: np.ndarray) -> np.ndarray:
-    """(n, 6) the light direction's dot product with each face. Written out, not a matrix
-    product, whose BLAS kernel rounds a row differently by how many rows it is given: a row's
-    answer must not depend on which modules are computed with it."""
-    return light_dir[:, :1] * FACE_DIRECTIONS[:, 0] + light_dir[:, 1:] * FACE_DIRECTIONS[:, 1]
-
-
 #: Light exposure codes in `FaceView.light`.
 LIGHT_NONE = 0  # no light source in the world, or in a wall's shadow
 LIGHT_SHADOWED = 1  # in another module's shadow (reached by diffraction / reflection)

@@ -10,7 +10,7 @@ from conftest import ScriptedRng, face_view, lattice_view
 from physswarm.contract import PerfectChannel
 from physswarm.controllers import turing
 from physswarm.controllers.turing import TuringParams
-from physswarm.view import LIGHT_LIT, LIGHT_NONE, LIGHT_SHADOWED, face_dots
+from physswarm.view import FACE_DIRECTIONS, LIGHT_LIT, LIGHT_NONE, LIGHT_SHADOWED
 
 # --- token exchange ------------------------------------------------------------------------
 
@@ -230,7 +230,7 @@ def test_compiled_decision_is_choose_moves_to_the_bit(rng, guard, candidate, for
     view = face_view(neighbour, blocked, linked, np.stack([np.cos(angle), np.sin(angle)], 1),
                      rng.integers(0, 3, n))
     if sensed_dots:
-        view = dataclasses.replace(view, light_dots=np.round(face_dots(view.light_dir), 1))
+        view = dataclasses.replace(view, light_dots=np.round(view.light_dir @ FACE_DIRECTIONS.T, 1))
     P = rng.choice([0.0, -0.0, -1.2, 0.4, 1.6, 2.0, 3.8, 6.0], size=n)
     prm = TuringParams(p=8, l=10, r=1, guard=guard, candidate=candidate,
                        force_division=force_division, shadow_transmission=0.5)
@@ -239,7 +239,7 @@ def test_compiled_decision_is_choose_moves_to_the_bit(rng, guard, candidate, for
     moves = turing.TuringController({**vars(prm)}).compiled_moves()
     bits = [turing.face_bits(f) for f in (view.occupied, view.empty, view.linked)]
     heard_value, heard = PerfectChannel().read(view, P)
-    dots = view.light_dots if sensed_dots else face_dots(view.light_dir)
+    dots = view.light_dots if sensed_dots else view.light_dir @ FACE_DIRECTIONS.T  # all rows at once, as choose_moves
     got = [moves.kernel(bits[0][i], bits[1][i], bits[2][i], P[i], heard_value[i], heard[i],
                         dots[i], view.light[i], noise[i], moves.rule) for i in range(n)]
     np.testing.assert_array_equal(got, expected)
