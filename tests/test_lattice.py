@@ -95,19 +95,16 @@ class Vectorised:
         return getattr(self.inner, name)
 
 
-@pytest.mark.parametrize("params", [dict(), dict(q=0.2, light=False, R=4), dict(wall=True, r=3),
-                                    dict(compat="program"),
-                                    dict(compat="program", q=0.2, light=False, R=4),
-                                    dict(compat="program", revisit=False, wall=True),
-                                    dict(sweep_order="program", candidate="program"),
-                                    dict(sweep_order="program", revisit=True, guard="program_scan")])
-def test_rounds_and_the_compiled_loop_give_exactly_the_one_at_a_time_result(params):
-    world = worlds.validate(params)
-    compiled = make_substrate("lattice", world, np.random.default_rng(7))
-    rounds = LatticeSubstrate(world, Vectorised(compiled.controller), np.random.default_rng(7))
-    slow = SequentialLattice(world, Vectorised(compiled.controller), np.random.default_rng(7))
-    rngs = [np.random.default_rng(8) for _ in range(3)]
-    for _ in range(60):
+def assert_moves_as_one_at_a_time(world, build_seed, step_seed, steps):
+    """The compiled loop (where the world allows it), the rounds and `SequentialLattice` run
+    side by side: the same cells, activity and potentials at every step."""
+    compiled = make_substrate("lattice", world, np.random.default_rng(build_seed))
+    rounds = LatticeSubstrate(world, Vectorised(compiled.controller),
+                              np.random.default_rng(build_seed))
+    slow = SequentialLattice(world, Vectorised(compiled.controller),
+                             np.random.default_rng(build_seed))
+    rngs = [np.random.default_rng(step_seed) for _ in range(3)]
+    for _ in range(steps):
         for sub, rng in zip((compiled, rounds, slow), rngs):
             sub.step(rng)
         for sub in (compiled, rounds):
@@ -118,21 +115,23 @@ def test_rounds_and_the_compiled_loop_give_exactly_the_one_at_a_time_result(para
     assert compiled.moved > 0
 
 
+@pytest.mark.parametrize("params", [dict(), dict(q=0.2, light=False, R=4), dict(wall=True, r=3),
+                                    dict(compat="program"),
+                                    dict(compat="program", q=0.2, light=False, R=4),
+                                    dict(compat="program", revisit=False, wall=True),
+                                    dict(sweep_order="program", candidate="program"),
+                                    dict(sweep_order="program", revisit=True, guard="program_scan")])
+def test_rounds_and_the_compiled_loop_give_exactly_the_one_at_a_time_result(params):
+    assert_moves_as_one_at_a_time(worlds.validate(params), 7, 8, 60)
+
+
 def test_revisited_modules_that_move_again_act_in_sweep_order():
     # With the potential on the module, a module the sweep visits again may move again, two
     # cells or more in its step. Rounds once let a module three rows away settle first (here at
     # step 101: module 75 took the cell module 15 reaches at its second visit, two turns
     # earlier in the sweep); the moves must be the one-at-a-time loop's.
     world = worlds.load("light", ["compat=program", 'potential_on="module"'])
-    compiled = make_substrate("lattice", world, np.random.default_rng(0))
-    rounds = LatticeSubstrate(world, Vectorised(compiled.controller), np.random.default_rng(0))
-    slow = SequentialLattice(world, Vectorised(compiled.controller), np.random.default_rng(0))
-    rngs = [np.random.default_rng(0) for _ in range(3)]
-    for _ in range(105):
-        for sub, rng in zip((compiled, rounds, slow), rngs):
-            sub.step(rng)
-        for sub in (compiled, rounds):
-            np.testing.assert_array_equal(sub.cell, slow.cell)
+    assert_moves_as_one_at_a_time(world, 0, 0, 105)
 
 
 def test_modules_keep_to_cells_and_out_of_walls():
