@@ -14,7 +14,7 @@ exchange round, ``channel.read`` for the potentials the move force compares.
 from __future__ import annotations
 
 from dataclasses import dataclass, fields
-from functools import lru_cache
+from functools import cached_property, lru_cache
 from typing import NamedTuple
 
 import numba
@@ -472,8 +472,9 @@ class CompiledMoves(NamedTuple):
     after another (the lattice), to call from its own compiled loop. ``kernel(occupied, empty,
     linked, own, neighbour_potential, heard, dots, light, noise, rule)`` reads one module's
     faces (face bits), its own potential, what it heard from each face ((6,) values and
-    flags), its light (the dot products of `light_term`, (6,), and exposure code) and its `draw_move_noise` row, and
-    returns its face, -1 to stay; `rule` holds the parameters and tables it decides by."""
+    flags), its light (the (6,) dot products of `light_term`, and its exposure code) and its
+    `draw_move_noise` row, and returns its face, -1 to stay; `rule` holds the parameters and
+    tables it decides by."""
 
     kernel: object
     rule: tuple
@@ -557,8 +558,8 @@ class TuringController:
         """Step 5: the face each module of the view moves through, -1 to stay."""
         return choose_moves(view, channel, potential_of, noise, self.params)
 
-    def compiled_moves(self) -> CompiledMoves:
-        """Step 5 for one module at a time, compiled (see `CompiledMoves`)."""
+    @cached_property
+    def _compiled_moves(self) -> CompiledMoves:
         prm = self.params
         unused = np.zeros(1, dtype=np.intp)
         rule = (prm.guard == "program_scan", prm.candidate == "program",
@@ -570,6 +571,10 @@ class TuringController:
                 else np.zeros((1, 1, 1), dtype=np.int8),
                 _SET_SIZE, _NTH_FACE, WEIGHT_TABLE, _ON_OR_BESIDE)
         return CompiledMoves(move_face, rule)
+
+    def compiled_moves(self) -> CompiledMoves:
+        """Step 5 for one module at a time, compiled (see `CompiledMoves`); built once."""
+        return self._compiled_moves
 
     def goes_dormant(self, own_potential: np.ndarray, rng: np.random.Generator) -> np.ndarray:
         """Step 6."""

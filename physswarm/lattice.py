@@ -57,22 +57,18 @@ def settle(cells, rank, stays, within_two, blocking):
 
 
 @numba.njit(cache=True)
-def act_one_at_a_time(kernel, rule, order, by_cell, cell, occupant, active, neighbours, wall,
-                      values, values_on_cell, dots, dots_on_cell, light_code, noise, draws):
+def act_one_at_a_time(kernel, rule, order, by_cell, rank, cell, occupant, active, neighbours,
+                      wall, values, values_on_cell, dots, dots_on_cell, light_code, noise, draws):
     """The moves with a compiled decision (`controllers.turing.CompiledMoves`): each module
     decides on its view as it is and moves at once. `order` holds the modules in turn order,
-    or (`by_cell`, the program's revisiting sweep) the cells in sweep order, each visited module
-    acting: one that moved to a cell later in `order` acts again there, with its next set of
-    `draws` (sets of `noise`, reused after as many visits). `values` are the potentials it
-    reads, per module or (`values_on_cell`) per cell; `dots` its light, likewise. Returns how
-    many moved."""
+    or (`by_cell`, the program's revisiting sweep) the cells in sweep order, `rank` each cell's
+    place in it, each visited module acting: one that moved to a cell later in `order` acts
+    again there, with its next set of `draws` (sets of `noise`, reused after as many visits).
+    `values` are the potentials it reads, per module or (`values_on_cell`) per cell; `dots` its
+    light, likewise. Returns how many moved."""
     occupied_at = np.zeros(6, dtype=np.bool_)
     heard_value = np.zeros(6)
     visits = np.zeros(cell.size, dtype=np.int64)
-    turn_of = np.full(occupant.size, -1, dtype=np.int64)
-    if by_cell:
-        for turn in range(order.size):
-            turn_of[order[turn]] = turn
     moved = 0
     for turn in range(order.size):
         m = order[turn]
@@ -105,7 +101,7 @@ def act_one_at_a_time(kernel, rule, order, by_cell, cell, occupant, active, neig
         occupant[target] = m
         cell[m] = target
         moved += 1
-        if by_cell and turn_of[target] > turn:
+        if by_cell and rank[target] > turn:
             visits[m] += 1
             noise[m] = draws[visits[m] % draws.shape[0], m]
     return moved
@@ -355,8 +351,9 @@ class LatticeSubstrate:
         else:
             dots, dots_on_cell = np.zeros((self.n_modules, 6)), False
         values = self.potential if on_cell is None else on_cell
-        return act_one_at_a_time(moves.kernel, moves.rule, order, draws is not None, self.cell,
-                                 self.occupant, self.active, self.grid.neighbours, self.wall,
+        return act_one_at_a_time(moves.kernel, moves.rule, order, draws is not None,
+                                 self._sweep_rank(), self.cell, self.occupant, self.active,
+                                 self.grid.neighbours, self.wall,
                                  values, on_cell is not None, dots, dots_on_cell,
                                  self.light_code, noise, noise[None] if draws is None else draws)
 

@@ -2,8 +2,8 @@
 
 `resolve_codec` picks and checks the codec before a run starts, so an unavailable one is an
 error up front. Writers take RGB uint8 frames (H.264 frames go to ffmpeg from a thread of their
-own, so that the run goes on while ffmpeg encodes on another core), write to ``NAME.part.mp4`` and rename it to the
-final path on `close()`; closing after Ctrl-C gives a complete, playable file of the frames
+own, so that the run goes on while ffmpeg encodes on another core), write to ``NAME.part.mp4``
+and rename it to the final path on `close()`; closing after Ctrl-C gives a complete, playable file of the frames
 written so far. The part file is claimed (`physswarm.files.Claim`) while it is written, so a
 second run given the same video refuses at once; a video that fails, or got no frame, is
 removed, never left as a file that cannot be opened.

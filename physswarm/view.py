@@ -21,8 +21,6 @@ FACE_ANGLES = np.arange(FACES) * (np.pi / 3.0)
 #: Unit vectors of the six faces in a module's own frame, shape (6, 2).
 FACE_DIRECTIONS = np.stack([np.cos(FACE_ANGLES), np.sin(FACE_ANGLES)], axis=1)
 
-
-
 #: Light exposure codes in `FaceView.light`.
 LIGHT_NONE = 0  # no light source in the world, or in a wall's shadow
 LIGHT_SHADOWED = 1  # in another module's shadow (reached by diffraction / reflection)
