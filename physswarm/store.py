@@ -29,8 +29,9 @@ from physswarm.world import World
 DEFAULT_STORE = Path("runs") / "store"
 #: The parts of physswarm whose source can change a run's result (not the CLI, drawing, the
 #: executor or the analyses): a change to one of them gives the runs it serves new keys.
-MODEL_SOURCES = ("world.py", "keys.py", "contract.py", "hardware.py", "registry.py", "layout.py",
-                 "hexgrid.py", "light.py", "metrics.py", "run.py", "snapshot.py", "view.py")
+MODEL_SOURCES = ("__init__.py", "world.py", "keys.py", "contract.py", "hardware.py", "registry.py",
+                 "layout.py", "hexgrid.py", "light.py", "metrics.py", "run.py", "snapshot.py",
+                 "view.py", "stability.py", "invariants.py", "files.py", "interrupt.py")
 #: ... and the bundled controllers (`physswarm.controllers`, wherever the package lives: beside
 #: `physswarm/` in an installed package, at the top of a checkout in an editable one).
 SUBSTRATE_SOURCES = {"lattice": ("lattice.py",), "physics": ("physics/*.py",)}

@@ -231,3 +231,46 @@ def test_the_longest_runs_start_first_and_the_order_changes_no_result(tmp_path, 
     execute([short], again, Executor(workers=1), progress=False)
     assert (again.folder(short) / "metrics.csv").read_bytes() == \
         (store.folder(short) / "metrics.csv").read_bytes()
+
+
+def test_every_module_a_disk_run_executes_is_in_its_key(tmp_path):
+    """Edit, in a copy of the checkout, each physswarm module a disk run has imported: each
+    edit must change the run's key, or the store would hand back runs of the old code."""
+    import shutil
+
+    repo = Path(__file__).resolve().parent.parent
+    ignore = shutil.ignore_patterns("__pycache__")
+    for folder in ("physswarm", "controllers", "worlds"):
+        shutil.copytree(repo / folder, tmp_path / folder, ignore=ignore)
+    shutil.copy(repo / "pyproject.toml", tmp_path)
+    script = f"""
+import json, sys
+from pathlib import Path
+import physswarm
+from physswarm import world as worlds
+from physswarm.run import run
+run(worlds.load("light", {SMALL!r}), "physics", 0, steps=2, progress=False)
+files = sorted({{Path(m.__file__).resolve() for name, m in list(sys.modules.items())
+                if name.split(".")[0] == "physswarm" and getattr(m, "__file__", None)}})
+from physswarm import store
+root = Path(physswarm.__file__).resolve().parent.parent
+assert root == Path({str(tmp_path)!r}).resolve(), root
+before = store.code_version("turing", "physics")
+unchanged = []
+for path in files:
+    text = path.read_bytes()
+    path.write_bytes(text + b"\\n# an edit\\n")
+    store.code_version.cache_clear()
+    if store.code_version("turing", "physics") == before:
+        unchanged.append(str(path.relative_to(root)))
+    path.write_bytes(text)
+print(json.dumps({{"files": [str(f.relative_to(root)) for f in files], "unchanged": unchanged}}))
+"""
+    done = subprocess.run([sys.executable, "-c", script], cwd=tmp_path, capture_output=True,
+                          text=True, env={**os.environ, "PYTHONPATH": ""})
+    assert done.returncode == 0, done.stderr
+    found = json.loads(done.stdout.splitlines()[-1])
+    assert {"physswarm/stability.py", "physswarm/invariants.py",
+            "physswarm/physics/substrate.py", "controllers/turing.py"} <= set(found["files"])
+    # the bundled worlds' package marker holds no code: a world enters the key by its params
+    assert found["unchanged"] == ["worlds/__init__.py"], found["unchanged"]
