@@ -12,10 +12,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from physswarm.contract import MessageChannel
+from physswarm.core.contract import MessageChannel
 from physswarm.controllers import turing
-from physswarm.keys import Key
-from physswarm.view import FACE_DIRECTIONS, LIGHT_NONE, FaceView
+from physswarm.core.keys import Key
+from physswarm.core.view import FACE_DIRECTIONS, LIGHT_NONE, FaceView
 
 KEYS: dict[str, Key] = {
     "move_probability": Key((int, float), 0.5, "0 <= value <= 1", lambda v: 0 <= v <= 1,

@@ -20,9 +20,9 @@ from typing import NamedTuple
 import numba
 import numpy as np
 
-from physswarm.contract import MessageChannel
-from physswarm.keys import Key, one_of
-from physswarm.view import FACE_DIRECTIONS, FACES, LIGHT_LIT, LIGHT_SHADOWED, FaceView
+from physswarm.core.contract import MessageChannel
+from physswarm.core.keys import Key, one_of
+from physswarm.core.view import FACE_DIRECTIONS, FACES, LIGHT_LIT, LIGHT_SHADOWED, FaceView
 
 #: Weight of a neighbour on face k for a move through face d, by (k - d) mod 6: neighbours
 #: beside the target pull (+0.866), those behind hold back (-0.866, -1). (k = d is empty.)
@@ -529,7 +529,7 @@ def move_face(occupied, empty, linked, own, neighbour_potential, heard, dots, li
 
 class TuringController:
     """The module program as one object a substrate drives through the phases of a step
-    (a `physswarm.contract.Controller`)."""
+    (a `physswarm.core.contract.Controller`)."""
 
     name = "turing"
     KEYS = KEYS

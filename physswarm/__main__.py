@@ -7,13 +7,13 @@ second or more), so that a Ctrl-C while they do is one line, not a traceback.
 import signal
 import sys
 
-from physswarm.interrupt import exit_status, signal_of, stop_on_signals
+from physswarm.core.interrupt import exit_status, signal_of, stop_on_signals
 
 
 def main() -> int:
     with stop_on_signals():
         try:
-            from physswarm.cli import main as command
+            from physswarm.cli.main import main as command
         except KeyboardInterrupt as exc:
             print(f"physswarm: stopped by {signal.Signals(signal_of(exc)).name}",
                   file=sys.stderr)

@@ -7,16 +7,16 @@
 
 The baseline comes from ``physswarm regress record --controller mypackage.mine:MyController
 --out tests/baselines/mine-quick.json``; the check runs the baseline's suite on its check
-seeds (see `physswarm.regress`) and the assertion lists every regressed row.
+seeds (see `physswarm.analysis.regress`) and the assertion lists every regressed row.
 """
 
 from __future__ import annotations
 
 from pathlib import Path
 
-from physswarm import regress
-from physswarm.executor import Executor
-from physswarm.store import Store
+from physswarm.analysis import regress
+from physswarm.batch.executor import Executor
+from physswarm.batch.store import Store
 
 
 def controller_name(controller) -> str | None:

@@ -8,8 +8,8 @@ import cv2
 import numpy as np
 import pytest
 
-from physswarm.hexgrid import HexGrid
-from physswarm.view import LIGHT_NONE, FaceView
+from physswarm.core.geometry import HexGrid
+from physswarm.core.view import LIGHT_NONE, FaceView
 
 
 def lattice_view(cells, width=20, height=20, walls=(), dormant=(), rows=None,

@@ -7,7 +7,8 @@ import sys
 
 import pytest
 
-from physswarm import cli, metrics
+from physswarm.cli import main as cli
+from physswarm.core import metrics
 
 SUMMARY_KEYS = {"world", "substrate", "seed", "params", "steps_run", "modules_initial",
                 "active_final", "dormant_final", "groups_final", "steps_to_light",
@@ -48,7 +49,7 @@ def test_worlds_lists_every_bundled_world(capsys):
 ])
 def test_bad_input_is_one_line_exit_2_nothing_written(tmp_path, args, names):
     out = tmp_path / "never"
-    proc = subprocess.run([sys.executable, "-m", "physswarm.cli", *args, "--out", str(out)],
+    proc = subprocess.run([sys.executable, "-m", "physswarm.cli.main", *args, "--out", str(out)],
                           capture_output=True, text=True, cwd=tmp_path)
     assert proc.returncode == 2
     lines = proc.stderr.strip().splitlines()
@@ -90,13 +91,13 @@ def test_same_seed_same_bytes_in_two_processes(tmp_path):
     outputs = []
     for name in ("a", "b"):
         out = tmp_path / name
-        subprocess.run([sys.executable, "-m", "physswarm.cli", "run", "growth", "--substrate",
+        subprocess.run([sys.executable, "-m", "physswarm.cli.main", "run", "growth", "--substrate",
                         "lattice", "--steps", "60", "--seed", "11", "--quiet", "--out", str(out)],
                        check=True, cwd=tmp_path)
         outputs.append(((out / "summary.json").read_bytes(), (out / "metrics.csv").read_bytes()))
     assert outputs[0] == outputs[1]
     other = tmp_path / "c"
-    subprocess.run([sys.executable, "-m", "physswarm.cli", "run", "growth", "--substrate",
+    subprocess.run([sys.executable, "-m", "physswarm.cli.main", "run", "growth", "--substrate",
                     "lattice", "--steps", "60", "--seed", "12", "--quiet", "--out", str(other)],
                    check=True, cwd=tmp_path)
     assert (other / "metrics.csv").read_bytes() != outputs[0][1]

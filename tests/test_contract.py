@@ -7,12 +7,12 @@ import numpy as np
 import pytest
 
 from conftest import face_view
-from physswarm import registry
-from physswarm import world as worlds
-from physswarm.contract import ControllerError, PerfectChannel
+from physswarm.core import registry
+from physswarm.scenario import world as worlds
+from physswarm.core.contract import ControllerError, PerfectChannel
 from physswarm.controllers import turing
-from physswarm.keys import Key
-from physswarm.run import SUBSTRATES, run
+from physswarm.core.keys import Key
+from physswarm.runner.run import SUBSTRATES, run
 
 
 class Stay:
@@ -191,7 +191,7 @@ def test_the_baseline_controller_moves_towards_the_light_under_the_guard():
 
 @pytest.mark.parametrize("substrate", SUBSTRATES)
 def test_moves_completed_and_started_mean_the_same_on_both_substrates(substrate):
-    from physswarm.run import make_substrate
+    from physswarm.runner.run import make_substrate
 
     sub = make_substrate(substrate, worlds.load("light", ["R=3"]), np.random.default_rng(2))
     abandoned_before, started, completed = 0, 0, 0

@@ -11,13 +11,14 @@ import numpy as np
 import pytest
 
 from conftest import face_view, lattice_view
-from physswarm import cli, hardware
-from physswarm import world as worlds
-from physswarm.contract import control_step
-from physswarm.hardware import Hardware, HardwareParams, LossyChannel
-from physswarm.invariants import checker
-from physswarm.run import make_substrate
-from physswarm.view import LIGHT_LIT, LIGHT_NONE, LIGHT_SHADOWED
+from physswarm.cli import main as cli
+from physswarm.hardware import imperfect as hardware
+from physswarm.scenario import world as worlds
+from physswarm.core.contract import control_step
+from physswarm.hardware.imperfect import Hardware, HardwareParams, LossyChannel
+from physswarm.core.invariants import checker
+from physswarm.runner.run import make_substrate
+from physswarm.core.view import LIGHT_LIT, LIGHT_NONE, LIGHT_SHADOWED
 
 #: A 30 x 30 light world: 37 active modules and about 80 dormant ones, cheap on disks.
 SMALL = ["width=30", "height=30", "start=[20,15]", "light_source=[5,15]", "R=3", "q=0.1"]
@@ -206,8 +207,8 @@ def test_noise_keeps_disks_physical_and_out_of_the_wall():
     cells = [(i + 0.5 * (j % 2), j * np.sqrt(3) / 2) for j in range(-2, 3) for i in range(0, 4)]
     positions = centre + np.array(cells)
     rng = np.random.default_rng(10)
-    from physswarm.physics import PhysicsSubstrate
-    from physswarm.registry import controller_class
+    from physswarm.substrates.physics.substrate import PhysicsSubstrate
+    from physswarm.core.registry import controller_class
 
     sub = PhysicsSubstrate(world, controller_class("turing")(world.params), rng,
                            layout=(positions, np.ones(len(positions), bool)))
@@ -245,9 +246,9 @@ def test_robustness_command_rejects_bad_input_in_one_line(capsys, tmp_path):
 
 
 def test_robustness_curves_come_from_the_store(tmp_path):
-    from physswarm import robustness
-    from physswarm.executor import Executor
-    from physswarm.store import Store
+    from physswarm.analysis import robustness
+    from physswarm.batch.executor import Executor
+    from physswarm.batch.store import Store
 
     store = Store(tmp_path / "store")
     rows = robustness.curves("failure_rate", [0.0, 0.05], ["light"], ["lattice"], [1, 2],
@@ -268,7 +269,7 @@ def test_robustness_curves_come_from_the_store(tmp_path):
 def test_robustness_caps_each_world_as_asked():
     import json
 
-    from physswarm import robustness
+    from physswarm.analysis import robustness
 
     def steps(caps):
         planned = robustness.plan("failure_rate", [0.0], ["light", "growth"], ["lattice"], [1],
@@ -285,7 +286,7 @@ def test_robustness_caps_each_world_as_asked():
 
 
 def test_robustness_finds_where_each_claim_breaks():
-    from physswarm import robustness
+    from physswarm.analysis import robustness
 
     def row(level, world, light, **values):
         return {"imperfection": "msg_success_rate", "level": level, "world": world,
@@ -312,8 +313,8 @@ def test_robustness_finds_where_each_claim_breaks():
 
 
 def test_failed_modules_have_their_own_colour(tmp_path):
-    from physswarm import render
-    from physswarm.render import Renderer
+    from physswarm.media import render
+    from physswarm.media.render import Renderer
 
     from test_render import SIZE, close_to, pixel, small_case
 
@@ -326,7 +327,7 @@ def test_failed_modules_have_their_own_colour(tmp_path):
 
 
 def test_the_checker_catches_a_failed_module_that_works_or_moves():
-    from physswarm.invariants import Violation
+    from physswarm.core.invariants import Violation
 
     world = worlds.load("light", [*SMALL, "failure_rate=0.5", "failure_cap=1"])
     rng = np.random.default_rng(11)

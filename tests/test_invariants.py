@@ -9,10 +9,11 @@ import json
 import numpy as np
 import pytest
 
-from physswarm import cli, invariants
-from physswarm import world as worlds
+from physswarm.cli import main as cli
+from physswarm.core import invariants
+from physswarm.scenario import world as worlds
 from physswarm.controllers.turing import TuringController
-from physswarm.run import make_substrate, run
+from physswarm.runner.run import make_substrate, run
 
 
 def built(substrate: str, world: str = "aggregate", sets=()):
@@ -74,7 +75,7 @@ def test_physics_overlap():
 
 
 def test_physics_bond_past_its_break_length():
-    from physswarm.physics import PhysicsSubstrate
+    from physswarm.substrates.physics.substrate import PhysicsSubstrate
 
     world = worlds.load("aggregate")
     sub = PhysicsSubstrate(world, TuringController(world.params),
@@ -132,7 +133,7 @@ def test_bundled_worlds_hold_their_invariants_for_a_while():
 
 def test_a_violation_stops_the_run_writes_what_was_done_and_exits_3(tmp_path, monkeypatch,
                                                                     capsys):
-    from physswarm.physics import PhysicsSubstrate
+    from physswarm.substrates.physics.substrate import PhysicsSubstrate
 
     step = PhysicsSubstrate.step
     calls = []

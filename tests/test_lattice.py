@@ -5,11 +5,11 @@ import heapq
 import numpy as np
 import pytest
 
-from physswarm import world as worlds
-from physswarm.hexgrid import HexGrid
-from physswarm.lattice import LatticeSubstrate
-from physswarm.run import make_substrate
-from physswarm.view import LIGHT_LIT, LIGHT_NONE, LIGHT_SHADOWED
+from physswarm.scenario import world as worlds
+from physswarm.core.geometry import HexGrid
+from physswarm.substrates.lattice.substrate import LatticeSubstrate
+from physswarm.runner.run import make_substrate
+from physswarm.core.view import LIGHT_LIT, LIGHT_NONE, LIGHT_SHADOWED
 
 
 def substrate(seed=0, **params):

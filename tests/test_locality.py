@@ -5,11 +5,11 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from conftest import ScriptedRng, ScriptedUniform, lattice_view
-from physswarm.contract import PerfectChannel
-from physswarm.hardware import HardwareParams, LossyChannel, sense
+from physswarm.core.contract import PerfectChannel
+from physswarm.hardware.imperfect import HardwareParams, LossyChannel, sense
 from physswarm.controllers import turing
 from physswarm.controllers.turing import TuringParams
-from physswarm.hexgrid import HexGrid
+from physswarm.core.geometry import HexGrid
 
 SIZE = 30
 GRID = HexGrid(SIZE, SIZE)

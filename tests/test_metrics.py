@@ -3,10 +3,10 @@
 import numpy as np
 import pytest
 
-from physswarm import metrics
-from physswarm import world as worlds
-from physswarm.run import run
-from physswarm.snapshot import Scene, Snapshot
+from physswarm.core import metrics
+from physswarm.scenario import world as worlds
+from physswarm.runner.run import run
+from physswarm.core.snapshot import Scene, Snapshot
 
 
 def test_steps_since_move_counts_the_steps_without_a_completed_move():

@@ -11,9 +11,9 @@ import os
 import numpy as np
 import pytest
 
-from physswarm import metrics
-from physswarm import world as worlds
-from physswarm.run import run
+from physswarm.core import metrics
+from physswarm.scenario import world as worlds
+from physswarm.runner.run import run
 
 SEEDS = [1, 2, 3, 4, 5]
 

@@ -9,15 +9,15 @@ import sys
 import numpy as np
 import pytest
 
-from physswarm import metrics
-from physswarm import world as worlds
+from physswarm.core import metrics
+from physswarm.scenario import world as worlds
 from physswarm.controllers.turing import TuringController, allowed_targets
-from physswarm.lattice import LatticeSubstrate
-from physswarm.physics import PhysicsSubstrate
-from physswarm.physics.contention import neighbour_lists, take_turns
-from physswarm.physics.neighbours import Grid, pairs_near
-from physswarm.physics.substrate import EXCLUSION
-from physswarm.view import FACES
+from physswarm.substrates.lattice.substrate import LatticeSubstrate
+from physswarm.substrates.physics.substrate import PhysicsSubstrate
+from physswarm.substrates.physics.contention import neighbour_lists, take_turns
+from physswarm.substrates.physics.neighbours import Grid, pairs_near
+from physswarm.substrates.physics.substrate import EXCLUSION
+from physswarm.core.view import FACES
 
 SEEDS = [0, 1, 2, 3, 4]
 
@@ -330,7 +330,7 @@ def test_two_processes_give_identical_outputs(tmp_path):
     outputs = []
     for k in range(2):
         out = tmp_path / f"run{k}"
-        subprocess.run([sys.executable, "-m", "physswarm.cli", "run", "light", "--substrate",
+        subprocess.run([sys.executable, "-m", "physswarm.cli.main", "run", "light", "--substrate",
                         "physics", "--steps", "30", "--seed", "3", "--out", str(out), "--quiet"],
                        check=True, capture_output=True, cwd=tmp_path)
         outputs.append(((out / "summary.json").read_bytes(), (out / "metrics.csv").read_bytes()))

@@ -8,10 +8,10 @@ import cv2
 import numpy as np
 import pytest
 
-from physswarm import cli
-from physswarm.panel import PanelError, compose, resolve_images
-from physswarm.plots import plot_runs, run_labels
-from physswarm.recording import snapshot_path
+from physswarm.cli import main as cli
+from physswarm.media.panel import PanelError, compose, resolve_images
+from physswarm.media.plots import plot_runs, run_labels
+from physswarm.media.recording import snapshot_path
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 TAB_BLUE, TAB_ORANGE = (31, 119, 180), (255, 127, 14)  # matplotlib's C0 and C1

@@ -10,12 +10,12 @@ import numpy as np
 import pytest
 
 from physswarm.controllers import turing
-from physswarm import metrics
-from physswarm import world as worlds
-from physswarm.hexgrid import HexGrid
-from physswarm.lattice import program_face_vectors, program_sweep_ranks, program_wall_shadow
-from physswarm.run import make_substrate, metrics_csv, run
-from physswarm.view import LIGHT_LIT, FaceView
+from physswarm.core import metrics
+from physswarm.scenario import world as worlds
+from physswarm.core.geometry import HexGrid
+from physswarm.substrates.lattice.substrate import program_face_vectors, program_sweep_ranks, program_wall_shadow
+from physswarm.runner.run import make_substrate, metrics_csv, run
+from physswarm.core.view import LIGHT_LIT, FaceView
 
 PROGRAM_KEYS = {"sweep_order": "program", "revisit": True, "revival": "sweep",
                 "revival_ignores_first": True, "potential_on": "cell", "light_frame": "program",
@@ -360,7 +360,7 @@ def node():
 
 
 def test_harness_sets_the_case_seeds_and_counts_as_we_do(tmp_path, node):
-    from physswarm.twin.program import run_program
+    from physswarm.substrates.program.harness import run_program
 
     program = tmp_path / "stand_in.js"
     program.write_text(STAND_IN)
@@ -376,7 +376,7 @@ def test_harness_sets_the_case_seeds_and_counts_as_we_do(tmp_path, node):
 
 
 def test_harness_refuses_a_program_without_the_marked_lines(tmp_path, node):
-    from physswarm.twin.program import ProgramError, run_program
+    from physswarm.substrates.program.harness import ProgramError, run_program
 
     program = tmp_path / "other.js"
     program.write_text(STAND_IN.replace("var xxx =80;", "var xxx = 81;"))
@@ -388,9 +388,9 @@ def test_harness_refuses_a_program_without_the_marked_lines(tmp_path, node):
 
 
 def test_program_runs_go_through_the_store_keyed_by_the_programs_content(tmp_path, node):
-    from physswarm import batch
-    from physswarm.executor import Executor, execute
-    from physswarm.store import Store
+    from physswarm.batch import sweep as batch
+    from physswarm.batch.executor import Executor, execute
+    from physswarm.batch.store import Store
 
     program = tmp_path / "stand_in.js"
     program.write_text(STAND_IN)
@@ -417,7 +417,7 @@ def test_program_runs_go_through_the_store_keyed_by_the_programs_content(tmp_pat
 
 
 def test_program_substrate_needs_a_program_and_a_world_it_has_lines_for(tmp_path, node):
-    from physswarm import batch
+    from physswarm.batch import sweep as batch
 
     program = tmp_path / "stand_in.js"
     program.write_text(STAND_IN)
@@ -430,8 +430,8 @@ def test_program_substrate_needs_a_program_and_a_world_it_has_lines_for(tmp_path
 
 
 def test_twin_compares_medians_side_by_side(tmp_path, node):
-    from physswarm.store import Store
-    from physswarm.twin import compare
+    from physswarm.batch.store import Store
+    from physswarm.analysis import twin as compare
 
     program = tmp_path / "stand_in.js"
     program.write_text(STAND_IN)
@@ -461,7 +461,7 @@ def test_twin_compares_medians_side_by_side(tmp_path, node):
      "row 'a': the name is used twice"),
 ])
 def test_a_malformed_rows_file_is_one_line_naming_the_row_and_key(tmp_path, text, message):
-    from physswarm.twin import compare
+    from physswarm.analysis import twin as compare
 
     rows_file = tmp_path / "rows.toml"
     rows_file.write_text(text)
@@ -471,7 +471,7 @@ def test_a_malformed_rows_file_is_one_line_naming_the_row_and_key(tmp_path, text
 
 
 def test_the_bundled_rows_are_the_issues_seventeen():
-    from physswarm.twin import compare
+    from physswarm.analysis import twin as compare
 
     rows = compare.load()
     assert len(rows.rows) == 17 and rows.seeds == 10
@@ -479,7 +479,7 @@ def test_the_bundled_rows_are_the_issues_seventeen():
 
 
 def test_the_ablation_switches_each_behaviour_alone_and_all_but_one():
-    from physswarm.twin import compare
+    from physswarm.analysis import twin as compare
 
     configurations = dict(compare.configurations())
     assert len(configurations) == 2 + 2 * len(PROGRAM_KEYS)

@@ -16,8 +16,8 @@ import pytest
 from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 
-from physswarm import world as worlds
-from physswarm.run import run
+from physswarm.scenario import world as worlds
+from physswarm.runner.run import run
 
 
 
@@ -158,6 +158,6 @@ def test_physics_keys_run_physically_or_are_refused_in_one_line(raw, seed):
 
 
 def test_every_hardware_key_is_drawn():
-    from physswarm import hardware
+    from physswarm.hardware import imperfect as hardware
 
     assert set(hardware_keys()) == set(hardware.KEYS)

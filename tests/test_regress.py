@@ -20,16 +20,16 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from physswarm import regress
-from physswarm import suite as suites
-from physswarm.contract import ControllerError
+from physswarm.analysis import regress
+from physswarm.analysis import suite as suites
+from physswarm.core.contract import ControllerError
 from physswarm.controllers import turing
 from physswarm.controllers.turing import TuringController
-from physswarm.cli import main
-from physswarm.executor import Executor
-from physswarm.store import Store
+from physswarm.cli.main import main
+from physswarm.batch.executor import Executor
+from physswarm.batch.store import Store
 from physswarm.testing import assert_no_regression
-from physswarm.view import LIGHT_NONE
+from physswarm.core.view import LIGHT_NONE
 
 BASELINE = Path(__file__).parent / "baselines" / "turing-quick.json"
 RECORD_COMMAND = ("physswarm regress record --controller turing --suite quick --seeds 8 "

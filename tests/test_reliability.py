@@ -18,11 +18,12 @@ from pathlib import Path
 import pytest
 from conftest import read_video
 
-from physswarm import cli, video
+from physswarm.cli import main as cli
+from physswarm.media import video
 
 
 def command(*args: str) -> list[str]:
-    return [sys.executable, "-m", "physswarm.cli", *args]
+    return [sys.executable, "-m", "physswarm.cli.main", *args]
 
 
 def default_signals():  # a shell's background job ignores SIGINT, nohup SIGHUP
@@ -207,7 +208,7 @@ def test_a_second_run_on_the_same_outputs_refuses_at_once(tmp_path):
 
 
 def test_ctrl_c_during_start_up_is_one_line_and_writes_nothing(tmp_path, monkeypatch, capsys):
-    from physswarm import world as worlds
+    from physswarm.scenario import world as worlds
 
     load = worlds.load
 
@@ -223,7 +224,7 @@ def test_ctrl_c_during_start_up_is_one_line_and_writes_nothing(tmp_path, monkeyp
 
 
 def test_ctrl_c_while_the_substrate_is_built_keeps_the_start(tmp_path, monkeypatch, capsys):
-    import physswarm.run as runner
+    import physswarm.runner.run as runner
 
     make = runner.make_substrate
 

@@ -8,12 +8,12 @@ import hashlib
 import numpy as np
 import pytest
 
-from physswarm import render
-from physswarm import world as worlds
-from physswarm.render import FOLLOW, FOLLOW_MIN_PX_PER_DIAMETER, LEVELS, Renderer, potential_colours
-from physswarm.run import make_substrate, run
-from physswarm.snapshot import Scene, Snapshot
-from physswarm.view import LIGHT_LIT, LIGHT_SHADOWED
+from physswarm.media import render
+from physswarm.scenario import world as worlds
+from physswarm.media.render import FOLLOW, FOLLOW_MIN_PX_PER_DIAMETER, LEVELS, Renderer, potential_colours
+from physswarm.runner.run import make_substrate, run
+from physswarm.core.snapshot import Scene, Snapshot
+from physswarm.core.view import LIGHT_LIT, LIGHT_SHADOWED
 
 SIZE = (320, 240)
 

@@ -8,8 +8,8 @@ p = 0 in ~260 steps with ~1.6, p = 16 in ~3600-4000 steps.
 import numpy as np
 import pytest
 
-from physswarm import world as worlds
-from physswarm.run import run
+from physswarm.scenario import world as worlds
+from physswarm.runner.run import run
 
 SEEDS = range(5)
 

@@ -19,7 +19,7 @@ import pytest
 def test_ten_thousand_steps_hold_every_invariant(tmp_path, world):
     out = tmp_path / world
     started = time.perf_counter()
-    proc = subprocess.run([sys.executable, "-m", "physswarm.cli", "run", world, "--steps", "10000",
+    proc = subprocess.run([sys.executable, "-m", "physswarm.cli.main", "run", world, "--steps", "10000",
                            "--no-stop-at-light", "--check", "--quiet", "--seed", "1", "--out",
                            str(out)], capture_output=True, text=True, cwd=tmp_path)
     assert proc.returncode == 0, proc.stderr

@@ -1,4 +1,4 @@
-"""The stability limits on the physics keys (`physswarm.stability`): combinations beyond them
+"""The stability limits on the physics keys (`physswarm.substrates.physics.stability`): combinations beyond them
 are refused in one line naming the keys, and each limit is where the physics starts to fail
 (measured here on small clusters, with the invariant checker; the limits are bypassed by
 building the `World` directly)."""
@@ -8,11 +8,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from physswarm import invariants, stability
-from physswarm import world as worlds
+from physswarm.core import invariants
+from physswarm.substrates.physics import stability
+from physswarm.scenario import world as worlds
 from physswarm.controllers.turing import TuringController
-from physswarm.physics import PhysicsSubstrate
-from physswarm.run import run
+from physswarm.substrates.physics.substrate import PhysicsSubstrate
+from physswarm.runner.run import run
 
 
 @pytest.mark.parametrize("sets, keys", [

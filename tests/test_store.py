@@ -10,10 +10,10 @@ from pathlib import Path
 
 import pytest
 
-from physswarm import batch, store as stores
-from physswarm import world as worlds
-from physswarm.executor import Executor, execute
-from physswarm.store import RunKey, Store
+from physswarm.batch import sweep as batch, store as stores
+from physswarm.scenario import world as worlds
+from physswarm.batch.executor import Executor, execute
+from physswarm.batch.store import RunKey, Store
 
 SMALL = ["R=2", "width=30", "height=30", "start=[20,15]", "light_source=[5,15]"]
 
@@ -45,10 +45,11 @@ def test_the_code_version_follows_the_model_source(tmp_path, monkeypatch):
     from physswarm import controllers
 
     root = tmp_path / "physswarm"
-    (root / "physics").mkdir(parents=True)
+    (root / "substrates" / "physics").mkdir(parents=True)
+    (root / "substrates" / "lattice").mkdir(parents=True)
     (tmp_path / "controllers").mkdir()  # beside the package, as in a checkout
-    (root / "lattice.py").write_text("A = 1\n")
-    (root / "physics" / "space.py").write_text("B = 1\n")
+    (root / "substrates" / "lattice" / "substrate.py").write_text("A = 1\n")
+    (root / "substrates" / "physics" / "space.py").write_text("B = 1\n")
     monkeypatch.setattr(physswarm, "__file__", str(root / "__init__.py"))
     monkeypatch.setattr(controllers, "__file__", str(tmp_path / "controllers" / "__init__.py"))
 
@@ -60,9 +61,9 @@ def test_the_code_version_follows_the_model_source(tmp_path, monkeypatch):
         lattice, physics = versions()
         (root / "cli.py").write_text("drawing and commands do not change results\n")
         assert versions() == (lattice, physics)
-        (root / "lattice.py").write_text("A = 2\n")
+        (root / "substrates" / "lattice" / "substrate.py").write_text("A = 2\n")
         assert versions()[0] != lattice and versions()[1] == physics
-        (root / "physics" / "space.py").write_text("B = 2\n")
+        (root / "substrates" / "physics" / "space.py").write_text("B = 2\n")
         assert versions()[1] != physics
         (tmp_path / "controllers" / "turing.py").write_text("C = 1\n")
         assert all(a != b for a, b in zip(versions(), (lattice, physics)))  # both substrates
@@ -99,7 +100,7 @@ def test_in_process_local_pool_and_dask_give_byte_identical_runs(tmp_path):
 
 
 def test_an_interrupted_run_is_never_stored(tmp_path, monkeypatch):
-    from physswarm import executor as executors
+    from physswarm.batch import executor as executors
 
     store = Store(tmp_path / "store")
     keys = _keys(seeds=(0, 1), substrates=("lattice",))
@@ -121,7 +122,7 @@ SWEEP = ["light", "--substrate", "lattice,physics", "--grid", "p=0,8", "--seeds"
 
 def _sweep(store: Path, out: Path, workers: int = 2, **kwargs):
     return subprocess.Popen(
-        [sys.executable, "-m", "physswarm.cli", "sweep", *SWEEP, "--store", str(store),
+        [sys.executable, "-m", "physswarm.cli.main", "sweep", *SWEEP, "--store", str(store),
          "--out", str(out), "--workers", str(workers)],
         # not the repository root: there `-m` would import the source tree, which lacks the
         # installed physswarm.worlds
@@ -160,7 +161,7 @@ def test_a_parallel_sweep_stopped_by_a_signal_to_it_alone_exits_at_once(tmp_path
     # a batch scheduler's SIGTERM reaches the sweep, not its workers; each worker has runs of
     # about a minute queued (no light, 40000 steps), which the sweep must not wait for
     sweep = subprocess.Popen(
-        [sys.executable, "-m", "physswarm.cli", "sweep", "aggregate", "--grid", "p=8",
+        [sys.executable, "-m", "physswarm.cli.main", "sweep", "aggregate", "--grid", "p=8",
          "--substrate", "lattice", "--seeds", "0-5", "--steps", "40000",
          "--store", str(tmp_path / "store"),
          "--out", str(tmp_path / "runs.csv"), "--workers", "2"],
@@ -202,7 +203,7 @@ def _note_folder(key, folder):
 def test_media_move_into_the_run_and_leave_no_temporary_folder(tmp_path, monkeypatch):
     import tempfile
 
-    from physswarm.executor import Media
+    from physswarm.batch.executor import Media
 
     monkeypatch.setattr(tempfile, "tempdir", str(tmp_path / "tmp"))
     (tmp_path / "tmp").mkdir()
@@ -215,7 +216,7 @@ def test_media_move_into_the_run_and_leave_no_temporary_folder(tmp_path, monkeyp
 
 
 def test_the_longest_runs_start_first_and_the_order_changes_no_result(tmp_path, monkeypatch):
-    from physswarm import executor
+    from physswarm.batch import executor
 
     short = RunKey.of(worlds.load("aggregate", ["steps=3"]), "lattice", 0)
     long = RunKey.of(worlds.load("growth", ["steps=3"]), "lattice", 0)
@@ -247,12 +248,12 @@ def test_every_module_a_disk_run_executes_is_in_its_key(tmp_path):
 import json, sys
 from pathlib import Path
 import physswarm
-from physswarm import world as worlds
-from physswarm.run import run
+from physswarm.scenario import world as worlds
+from physswarm.runner.run import run
 run(worlds.load("light", {SMALL!r}), "physics", 0, steps=2, progress=False)
 files = sorted({{Path(m.__file__).resolve() for name, m in list(sys.modules.items())
                 if name.split(".")[0] == "physswarm" and getattr(m, "__file__", None)}})
-from physswarm import store
+from physswarm.batch import store
 root = Path(physswarm.__file__).resolve().parent.parent
 assert root == Path({str(tmp_path)!r}).resolve(), root
 before = store.code_version("turing", "physics")
@@ -270,7 +271,7 @@ print(json.dumps({{"files": [str(f.relative_to(root)) for f in files], "unchange
                           text=True, env={**os.environ, "PYTHONPATH": ""})
     assert done.returncode == 0, done.stderr
     found = json.loads(done.stdout.splitlines()[-1])
-    assert {"physswarm/stability.py", "physswarm/invariants.py",
-            "physswarm/physics/substrate.py", "controllers/turing.py"} <= set(found["files"])
+    assert {"physswarm/substrates/physics/stability.py", "physswarm/core/invariants.py",
+            "physswarm/substrates/physics/substrate.py", "controllers/turing.py"} <= set(found["files"])
     # the bundled worlds' package marker holds no code: a world enters the key by its params
     assert found["unchanged"] == ["worlds/__init__.py"], found["unchanged"]

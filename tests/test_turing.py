@@ -7,10 +7,10 @@ import numpy as np
 import pytest
 
 from conftest import ScriptedRng, face_view, lattice_view
-from physswarm.contract import PerfectChannel
+from physswarm.core.contract import PerfectChannel
 from physswarm.controllers import turing
 from physswarm.controllers.turing import TuringParams
-from physswarm.view import FACE_DIRECTIONS, LIGHT_LIT, LIGHT_NONE, LIGHT_SHADOWED
+from physswarm.core.view import FACE_DIRECTIONS, LIGHT_LIT, LIGHT_NONE, LIGHT_SHADOWED
 
 # --- token exchange ------------------------------------------------------------------------
 

@@ -10,9 +10,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from physswarm import claims, cli, verdicts
-from physswarm.store import Store
-from physswarm.validate import Battery, evaluate
+from physswarm.analysis import claims, verdicts
+from physswarm.cli import main as cli
+from physswarm.batch.store import Store
+from physswarm.analysis.validate import Battery, evaluate
 
 # 33 modules 20 cells from the light: p = 0 and p = 8 are told apart with 3 seeds on both
 SMALL = 'R = 3, width = 50, height = 40, start = [38, 20], light_source = [18, 20]'

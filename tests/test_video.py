@@ -14,13 +14,14 @@ import numpy as np
 import pytest
 from conftest import read_video
 
-from physswarm import cli, video
-from physswarm import world as worlds
-from physswarm.recording import DEFAULT_EVERY, Recording, snapshot_path
-from physswarm.render import Renderer
-from physswarm.run import run
-from physswarm.snapshot import Scene, Snapshot
-from physswarm.video import CodecError, VideoWriter, resolve_codec
+from physswarm.cli import main as cli
+from physswarm.media import video
+from physswarm.scenario import world as worlds
+from physswarm.media.recording import DEFAULT_EVERY, Recording, snapshot_path
+from physswarm.media.render import Renderer
+from physswarm.runner.run import run
+from physswarm.core.snapshot import Scene, Snapshot
+from physswarm.media.video import CodecError, VideoWriter, resolve_codec
 
 SIZE = (96, 64)
 RED, BLUE = (230, 20, 20), (20, 20, 230)
@@ -315,7 +316,7 @@ def test_a_stop_signal_leaves_a_playable_video_and_the_outputs(tmp_path, signum)
             signal.signal(each, signal.SIG_DFL)
 
     proc = subprocess.Popen(
-        [sys.executable, "-m", "physswarm.cli", "run", "light", "--steps", "100000",
+        [sys.executable, "-m", "physswarm.cli.main", "run", "light", "--steps", "100000",
          "--no-stop-at-light", "--video", "v/long.mp4", "--out", "run", "--quiet"],
         cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, preexec_fn=default_signals)
     deadline = time.monotonic() + 30

@@ -4,8 +4,8 @@ from pathlib import Path
 
 import pytest
 
-from physswarm import registry
-from physswarm import world as worlds
+from physswarm.core import registry
+from physswarm.scenario import world as worlds
 
 BUNDLED = ["aggregate", "light", "wall_gap5", "wall_gap3", "growth", "replication", "reticulate"]
 

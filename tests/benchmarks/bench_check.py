@@ -13,9 +13,9 @@ import time
 
 import numpy as np
 
-from physswarm import invariants, metrics
-from physswarm import world as worlds
-from physswarm.run import SUBSTRATES, make_substrate
+from physswarm.core import invariants, metrics
+from physswarm.scenario import world as worlds
+from physswarm.runner.run import SUBSTRATES, make_substrate
 
 
 def measure(world_name: str, substrate: str, steps: int, seed: int = 1) -> tuple[float, float, int]:

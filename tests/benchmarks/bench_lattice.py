@@ -17,9 +17,9 @@ import time
 
 import numpy as np
 
-from physswarm import metrics
-from physswarm import world as worlds
-from physswarm.run import make_substrate
+from physswarm.core import metrics
+from physswarm.scenario import world as worlds
+from physswarm.runner.run import make_substrate
 
 CASES = [
     ("standard light case (89 modules)", "light", [], 1.1),

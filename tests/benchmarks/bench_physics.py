@@ -21,11 +21,11 @@ from collections import defaultdict
 
 import numpy as np
 
-from physswarm import world as worlds
-from physswarm.metrics import compact_cells
+from physswarm.scenario import world as worlds
+from physswarm.core.metrics import compact_cells
 from physswarm.controllers.turing import TuringController
-from physswarm.physics import substrate as physics
-from physswarm.run import run
+from physswarm.substrates.physics import substrate as physics
+from physswarm.runner.run import run
 
 CLOCK = defaultdict(float)
 

@@ -1,4 +1,4 @@
-"""How close the stability limits (`physswarm.stability`) are to where runs start to fail.
+"""How close the stability limits (`physswarm.substrates.physics.stability`) are to where runs start to fail.
 
     python tests/benchmarks/bench_stability.py [--seeds 1 2 3] [--steps 30]
 
@@ -15,10 +15,11 @@ import argparse
 
 import numpy as np
 
-from physswarm import invariants, stability
-from physswarm import world as worlds
-from physswarm.physics.neighbours import Grid
-from physswarm.run import make_substrate, run
+from physswarm.core import invariants
+from physswarm.substrates.physics import stability
+from physswarm.scenario import world as worlds
+from physswarm.substrates.physics.neighbours import Grid
+from physswarm.runner.run import make_substrate, run
 
 
 def holds(world: worlds.World, seeds, steps: int) -> bool:

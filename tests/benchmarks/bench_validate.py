@@ -15,10 +15,10 @@ import tempfile
 import time
 from pathlib import Path
 
-from physswarm import claims
-from physswarm.executor import Executor, execute
-from physswarm.store import Store
-from physswarm.validate import Battery, evaluate
+from physswarm.analysis import claims
+from physswarm.batch.executor import Executor, execute
+from physswarm.batch.store import Store
+from physswarm.analysis.validate import Battery, evaluate
 
 
 def timed(battery: Battery, executor: Executor, root: Path) -> float:

@@ -3,7 +3,7 @@
     python tests/benchmarks/bench_video.py [--substrate lattice|physics|both] [--steps N]
                                            [--repeats K] [--codec auto|h264|mp4v]
 
-Runs the standard light case through `physswarm.run.run` (same seed, so both runs take the same
+Runs the standard light case through `physswarm.runner.run.run` (same seed, so both runs take the same
 steps), with and without a `Recording` at the defaults (frame every DEFAULT_EVERY steps,
 DEFAULT_SIZE, DEFAULT_FPS). Prints the wall time and the CPU time (this process plus the
 ffmpeg encoder, which runs in its own process) of each, the median of K alternating repeats,
@@ -19,11 +19,11 @@ import tempfile
 import time
 from pathlib import Path
 
-from physswarm import world as worlds
-from physswarm.recording import DEFAULT_EVERY, DEFAULT_FPS, Recording
-from physswarm.render import DEFAULT_SIZE, Renderer
-from physswarm.run import run
-from physswarm.video import VideoWriter, resolve_codec
+from physswarm.scenario import world as worlds
+from physswarm.media.recording import DEFAULT_EVERY, DEFAULT_FPS, Recording
+from physswarm.media.render import DEFAULT_SIZE, Renderer
+from physswarm.runner.run import run
+from physswarm.media.video import VideoWriter, resolve_codec
 
 TARGET = 1.5
 

@@ -1,6 +1,6 @@
 """Checked by mypy (tests/test_typecheck.py): a controller without `moves` is caught."""
 
-from physswarm.contract import Controller
+from physswarm.core.contract import Controller
 from physswarm.controllers.turing import TuringController
 
 

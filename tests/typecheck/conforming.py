@@ -1,11 +1,11 @@
 """Checked by mypy (tests/test_typecheck.py): the bundled parts meet the written contracts."""
 
-from physswarm.contract import Controller, MessageChannel, PerfectChannel, Substrate
+from physswarm.core.contract import Controller, MessageChannel, PerfectChannel, Substrate
 from physswarm.controllers.baseline import LightBaseline
 from physswarm.controllers.turing import TuringController
-from physswarm.lattice import LatticeSubstrate
-from physswarm.physics import PhysicsSubstrate
-from physswarm.world import World
+from physswarm.substrates.lattice.substrate import LatticeSubstrate
+from physswarm.substrates.physics.substrate import PhysicsSubstrate
+from physswarm.scenario.world import World
 
 
 def controllers(params: dict) -> list[Controller]:

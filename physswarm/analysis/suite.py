@@ -1,0 +1,197 @@
+"""Regression suites: the scenarios a controller is checked on, as data.
+
+A suite file (``worlds/regress/quick.toml`` and ``full.toml`` ship with physswarm; the quick
+one's header documents the format) holds one ``[[scenario]]`` per scenario: a world with some
+keys set, run for at most `steps` control steps on some substrates, and the metrics read from
+each run, each with the direction that is worse and a tolerance. Loading checks every entry
+and key once; a malformed entry is a one-line `SuiteError` naming the scenario and the key.
+A scenario's runs are run keys (`Scenario.keys`), run by the executor into the run store.
+"""
+
+from __future__ import annotations
+
+import tomllib
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+from typing import Callable, NoReturn
+
+from physswarm.scenario import world as worlds
+from physswarm.analysis.claims import DERIVED, check_metric
+from physswarm.runner.run import SUBSTRATES
+from physswarm.batch.store import RunKey
+
+#: The suites shipped with physswarm, by name.
+BUNDLED_SUITES = ("quick", "full")
+WORSE = ("higher", "lower")
+_DEFAULT_KEYS = {"seeds", "alpha", "tolerance", "substrates"}
+_SCENARIO_KEYS = {"id", "text", "world", "set", "steps", "substrates", "metrics"}
+_METRIC_KEYS = {"metric", "worse", "tolerance"}
+
+
+class SuiteError(ValueError):
+    """A suite file that cannot be used (one line naming the scenario and the key)."""
+
+
+@dataclass(frozen=True)
+class Metric:
+    """A value read from each run (`physswarm.analysis.claims.metric_value`), the direction in which
+    a change is a regression, and the change below which it is not one."""
+
+    name: str
+    worse: str  # "higher" or "lower"
+    tolerance: float
+
+    @property
+    def yes_no(self) -> bool:
+        """Compared by the share of runs where it holds, not by its median."""
+        return self.name in DERIVED
+
+
+@dataclass(frozen=True)
+class Scenario:
+    id: str
+    text: str
+    world_name: str
+    set_keys: dict
+    steps: int
+    substrates: tuple[str, ...]
+    metrics: tuple[Metric, ...]
+
+    def world(self, controller: str | None = None) -> worlds.World:
+        """The scenario's world, run by `controller` (default: the world's own)."""
+        chosen = {} if controller is None else {"controller": controller}
+        return worlds.load(self.world_name, file_keys={**self.set_keys, **chosen})
+
+    def params(self, controller: str | None = None) -> dict:
+        """The resolved world keys its runs use (with the scenario's steps)."""
+        return {**self.world(controller).params, "steps": self.steps}
+
+    def keys(self, controller: str | None, substrate: str, seeds: list[int]) -> list[RunKey]:
+        world = self.world(controller)
+        return [RunKey.of(world, substrate, seed, steps=self.steps) for seed in seeds]
+
+
+@dataclass(frozen=True)
+class Suite:
+    name: str
+    path: str
+    text: str
+    seeds: int
+    alpha: float
+    scenarios: tuple[Scenario, ...]
+
+
+def read(name_or_path: str) -> tuple[str, str, str]:
+    """(name, path, text) of a bundled suite (``quick``, ``full``) or a suite file."""
+    if name_or_path in BUNDLED_SUITES:
+        path = Path(str(resources.files("physswarm.worlds") / "regress" / f"{name_or_path}.toml"))
+        shown = f"worlds/regress/{name_or_path}.toml"  # the same on every machine
+    else:
+        path, shown = Path(name_or_path), name_or_path
+    try:
+        return path.stem, str(shown), path.read_text()
+    except (OSError, UnicodeDecodeError) as exc:
+        hint = f" (bundled suites: {', '.join(BUNDLED_SUITES)})" if "/" not in name_or_path else ""
+        raise SuiteError(f"suite file '{path}' cannot be read: "
+                         f"{getattr(exc, 'strerror', None) or exc}{hint}") from None
+
+
+def load(name_or_path: str) -> Suite:
+    return loads(*read(name_or_path))
+
+
+def loads(name: str, path: str, text: str) -> Suite:
+    """The suite in a suite file's text, every entry checked (and every world loaded)."""
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise SuiteError(f"suite file '{path}' is not valid TOML: {exc}") from None
+    defaults = data.get("defaults", {})
+    unknown = sorted(set(data) - {"defaults", "scenario"})
+    if unknown:
+        raise SuiteError(f"suite file '{path}': unknown table or key '{unknown[0]}'")
+    for key in defaults:
+        if key not in _DEFAULT_KEYS:
+            raise SuiteError(f"suite file '{path}': unknown key '{key}' in [defaults]")
+
+    def fail_default(key: str, problem: str) -> NoReturn:
+        raise SuiteError(f"suite file '{path}', [defaults] key '{key}': {problem}")
+
+    seeds = _whole(defaults.get("seeds"), 2, lambda problem: fail_default("seeds", problem))
+    alpha = _fraction(defaults.get("alpha"), lambda problem: fail_default("alpha", problem))
+    entries = data.get("scenario")
+    if not isinstance(entries, list) or not entries:
+        raise SuiteError(f"suite file '{path}' has no [[scenario]] entries")
+    scenarios = tuple(_scenario(entry, defaults, i) for i, entry in enumerate(entries))
+    ids = [s.id for s in scenarios]
+    twice = sorted({i for i in ids if ids.count(i) > 1})
+    if twice:
+        raise SuiteError(f"scenario '{twice[0]}': the id is used twice")
+    return Suite(name, path, text, seeds, alpha, scenarios)
+
+
+def _whole(value, minimum: int, fail) -> int:
+    if not isinstance(value, int) or isinstance(value, bool) or value < minimum:
+        fail(f"must be a whole number >= {minimum}")
+    return value
+
+
+def _fraction(value, fail) -> float:
+    if not isinstance(value, (int, float)) or isinstance(value, bool) or not 0 < value < 1:
+        fail("must be a number between 0 and 1")
+    return float(value)
+
+
+def _scenario(entry, defaults: dict, index: int) -> Scenario:
+    name = entry.get("id", f"#{index + 1}") if isinstance(entry, dict) else f"#{index + 1}"
+
+    def fail(key: str, problem: str) -> NoReturn:
+        raise SuiteError(f"scenario '{name}', key '{key}': {problem}")
+
+    for key in entry:
+        if key not in _SCENARIO_KEYS:
+            fail(key, "unknown key")
+    for key in ("id", "world", "steps", "metrics"):
+        if key not in entry:
+            fail(key, "missing")
+    set_keys = entry.get("set", {})
+    if not isinstance(set_keys, dict):
+        fail("set", "must be a table of world keys")
+    steps = _whole(entry["steps"], 1, lambda problem: fail("steps", problem))
+    substrates = entry.get("substrates", defaults.get("substrates", list(SUBSTRATES)))
+    if not (isinstance(substrates, list) and substrates and
+            all(s in SUBSTRATES for s in substrates) and len(set(substrates)) == len(substrates)):
+        fail("substrates", f"must be a list of distinct substrates ({', '.join(SUBSTRATES)})")
+    metrics = entry["metrics"]
+    if not (isinstance(metrics, list) and metrics and all(isinstance(m, dict) for m in metrics)):
+        fail("metrics", "must be a list of tables { metric, worse, tolerance }")
+    scenario = Scenario(id=str(name), text=str(entry.get("text", "")),
+                        world_name=str(entry["world"]), set_keys=set_keys, steps=steps,
+                        substrates=tuple(substrates),
+                        metrics=tuple(_metric(m, defaults, fail) for m in metrics))
+    names = [m.name for m in scenario.metrics]
+    if len(set(names)) != len(names):
+        fail("metrics", "a metric is listed twice")
+    try:
+        scenario.world()
+    except worlds.WorldError as exc:
+        fail("set" if set_keys else "world", str(exc))
+    return scenario
+
+
+def _metric(entry: dict, defaults: dict, fail: Callable[[str, str], NoReturn]) -> Metric:
+    for key in entry:
+        if key not in _METRIC_KEYS:
+            fail("metrics", f"unknown key '{key}' in a metric")
+    metric = entry.get("metric")
+    if not isinstance(metric, str):
+        fail("metrics", "a metric lacks its name ('metric')")
+    check_metric(metric, lambda key, problem: fail("metrics", problem))
+    worse = entry.get("worse")
+    if worse not in WORSE:
+        fail("metrics", f"metric '{metric}': 'worse' must be one of {', '.join(WORSE)}")
+    tolerance = entry.get("tolerance", defaults.get("tolerance"))
+    if not isinstance(tolerance, (int, float)) or isinstance(tolerance, bool) or tolerance < 0:
+        fail("metrics", f"metric '{metric}': 'tolerance' must be a number >= 0")
+    return Metric(metric, worse, float(tolerance))

@@ -1,0 +1,155 @@
+"""Batch runs: one world over a grid of key values, substrates and seeds, one summary row each.
+
+    physswarm sweep replication --grid w=0.3,0.35,0.4 --seeds 0-4 --steps 1500 --out sweep.csv
+    physswarm sweep light --grid p=0,8 --substrate lattice,physics --seeds 1-5 --out both.csv
+
+Runs go through the run store and the executor (`physswarm.batch.store`, `physswarm.batch.executor`):
+runs already stored are not run again, so an interrupted sweep started again runs only what
+is missing. At the end a table gives, per grid point and substrate, the medians and means over the seeds, and the
+physics-to-lattice ratio of median steps to the light where both ran: the two substrates side
+by side on the same seeds.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import itertools
+from pathlib import Path
+
+import numpy as np
+
+from physswarm.scenario import world as worlds
+from physswarm.batch.executor import Executor, execute
+from physswarm.core.files import write_atomic
+from physswarm.runner.run import SUBSTRATES
+from physswarm.batch.store import RunKey, Store
+
+#: Summary fields written for each run, after the grid keys and the seed.
+FIELDS = ("steps_run", "steps_to_light", "modules_initial", "active_final", "dormant_final",
+          "failed_final", "groups_final", "large_groups_final", "small_groups_final",
+          "shape_index_mean", "shape_raw_mean", "moves_per_step", "moves_started_per_step",
+          "steps_since_move_final", "longest_stall")
+
+
+def parse_grid(texts: list[str]) -> dict[str, list]:
+    """``KEY=V1,V2,...`` -> {KEY: [V1, V2, ...]} with values parsed as in ``--set``."""
+    grid = {}
+    for text in texts:
+        key, sep, values = text.partition("=")
+        if not sep or not values:
+            raise worlds.WorldError(f"--grid '{text}' is not KEY=V1,V2,...")
+        if key.strip() in grid:
+            raise worlds.WorldError(f"--grid '{key.strip()}' is given twice: list all its "
+                                    f"values in one --grid")
+        grid[key.strip()] = [worlds.parse_override(f"{key}={v}")[1] for v in values.split(",")]
+    return grid
+
+
+def parse_seeds(text: str) -> list[int]:
+    """``0-4`` or ``1,5,9`` -> list of seeds."""
+    try:
+        if "-" in text:
+            lo, hi = (int(v) for v in text.split("-", 1))
+            seeds = list(range(lo, hi + 1))
+        else:
+            seeds = [int(v) for v in text.split(",")]
+    except ValueError:
+        raise worlds.WorldError(f"--seeds '{text}' is not a range like 0-4 or a list like 1,5,9") from None
+    if not seeds or min(seeds) < 0:
+        raise worlds.WorldError(f"--seeds '{text}' must name at least one seed >= 0")
+    return seeds
+
+
+#: What a sweep can run on: the simulated substrates, and the published program
+#: (`physswarm.twin`) where a program file is given.
+SWEEP_SUBSTRATES = (*SUBSTRATES, "program")
+
+
+def parse_substrates(text: str, allowed: tuple[str, ...] = SUBSTRATES) -> list[str]:
+    """``lattice,physics`` -> ["lattice", "physics"]."""
+    names = [name.strip() for name in text.split(",")]
+    for name in names:
+        if name not in allowed:
+            raise worlds.WorldError(f"--substrate '{name}' is not one of {', '.join(allowed)}")
+    return names
+
+
+def plan(world_name: str, grid: dict[str, list], seeds: list[int], substrates=("lattice",),
+         steps: int | None = None, overrides=(), program: Path | None = None) -> list[RunKey]:
+    """The run key of every grid point, substrate and seed; every combination is validated
+    before anything runs, so bad input runs nothing. The "program" substrate runs the
+    published program's file `program` (`physswarm.substrates.program.harness`)."""
+    if steps is not None and "steps" in grid:
+        raise worlds.WorldError("give 'steps' either in --grid or as --steps, not both")
+    if ("program" in substrates) != (program is not None):
+        raise worlds.WorldError("--substrate program needs --program PROGRAM.js, and "
+                                "--program needs --substrate program")
+    points = [[*overrides, *(f"{k}={worlds.toml_value(v)}" for k, v in zip(grid, p))]
+              for p in itertools.product(*grid.values())]
+    plans = [(worlds.load(world_name, sets), sets) for sets in points]
+    if program is not None:
+        from physswarm.substrates.program.harness import check_runnable
+
+        check_runnable(program, plans)
+    return [RunKey.of(world, substrate, seed, steps=steps,
+                      program=program if substrate == "program" else None)
+            for world, _ in plans for substrate in substrates for seed in seeds]
+
+
+def sweep(world_name: str, grid: dict[str, list], seeds: list[int], out: Path,
+          substrates=("lattice",), steps: int | None = None, overrides=(),
+          store: Store | None = None, executor: Executor = Executor(),
+          progress: bool | None = None, program: Path | None = None) -> list[dict]:
+    """Run every grid point on every substrate for every seed (those not already in the
+    store), then write one CSV row per run to `out`, labelled with the values it ran with.
+
+    Raises `BatchInterrupted` if stopped; the finished runs stay in the store and a rerun of
+    the same sweep runs only the others."""
+    keys = plan(world_name, grid, seeds, substrates, steps, overrides, program)
+    store = store or Store()
+    execute(keys, store, executor, progress=progress, label=f"sweep {world_name}")
+    rows = []
+    for key in keys:
+        summary = store.get(key).summary
+        rows.append({**{k: key.params[k] for k in grid}, "substrate": key.substrate,
+                     "seed": key.seed, **{f: summary.get(f) for f in FIELDS}})
+    buffer = io.StringIO()
+    writer = csv.DictWriter(buffer, fieldnames=[*grid, "substrate", "seed", *FIELDS],
+                            lineterminator="\n")
+    writer.writeheader()
+    writer.writerows(rows)
+    write_atomic(out, buffer.getvalue())
+    return rows
+
+
+def table(rows: list[dict], keys: list[str]) -> str:
+    """Per grid point and substrate: runs that reached the light, median steps to it, means of
+    shape index, moves completed and started per step and large groups; and the physics /
+    lattice step ratio."""
+    lines = [f"{'point':24s} {'substrate':9s} {'light':>6s} {'median steps':>12s} "
+             f"{'shape':>6s} {'moves/step':>10s} {'started':>8s} {'groups>3':>8s}"]
+    medians = {}
+    for point, group in itertools.groupby(rows, key=lambda r: tuple(r[k] for k in keys)):
+        label = ", ".join(f"{k}={v}" for k, v in zip(keys, point))
+        for substrate, runs in itertools.groupby(list(group), key=lambda r: r["substrate"]):
+            runs = list(runs)
+            reached = [r["steps_to_light"] for r in runs if r["steps_to_light"] is not None]
+            median = float(np.median(reached)) if reached else None
+            medians[point, substrate] = median
+            lines.append(
+                f"{label:24s} {substrate:9s} {len(reached):>2d}/{len(runs):<3d} "
+                f"{'-' if median is None else f'{median:.0f}':>12s} "
+                f"{_mean(runs, 'shape_index_mean'):6.3f} {_mean(runs, 'moves_per_step'):10.1f} "
+                f"{_mean(runs, 'moves_started_per_step'):8.1f} "
+                f"{_mean(runs, 'large_groups_final'):8.1f}")
+        lattice, physics = medians.get((point, "lattice")), medians.get((point, "physics"))
+        if lattice and physics:
+            lines.append(f"{label:24s} physics / lattice median steps to the light: "
+                         f"{physics / lattice:.2f}")
+    return "\n".join(lines)
+
+
+def _mean(runs: list[dict], field: str) -> float:
+    values = [r[field] for r in runs if r[field] is not None]
+    return float(np.mean(values)) if values else float("nan")

@@ -1,0 +1,4 @@
+"""The ground floor: what every other part speaks in. World keys, a module's face view,
+hex geometry, snapshots, the contracts (controller, channel, substrate, observer), metrics
+of a snapshot, the controller and substrate registries, and plain file and signal helpers.
+Nothing here imports from any other part of physswarm."""

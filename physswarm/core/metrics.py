@@ -1,0 +1,169 @@
+"""Per-step metrics and the run summary, computed from snapshots (any substrate).
+
+Shape index (the paper's "morphological evaluation index"): mean distance of the active modules
+from their centroid (plain mean, no wrap), divided by the same for as many modules packed as
+tightly as possible on the hex lattice (the N cells nearest a cell centre).
+"""
+
+from __future__ import annotations
+
+from functools import lru_cache
+
+import numpy as np
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
+from scipy.stats import rankdata
+
+from physswarm.core.snapshot import Scene, Snapshot
+
+#: Groups of at most this many modules count as "small" (stray fragments).
+SMALL_GROUP = 3
+
+COLUMNS = ("step", "active", "dormant", "failed", "groups", "small_groups", "potential_region",
+           "shape_index", "shape_raw", "light_reached", "moves", "moves_started",
+           "steps_since_move")
+
+
+def mean_distance(points: np.ndarray) -> float:
+    """Mean distance of points from their centroid (0 for fewer than two)."""
+    if len(points) < 2:
+        return 0.0
+    return float(np.linalg.norm(points - points.mean(axis=0), axis=1).mean())
+
+
+def compact_cells(n: int) -> np.ndarray:
+    """(n, 2) centres of the n hex cells nearest a cell centre at the origin: the tightest
+    packing of n modules (ties broken by angle, reproducibly)."""
+    radius = int(np.ceil(np.sqrt(n / 2.5))) + 3  # hex ball of this radius holds > n cells
+    j, i = np.mgrid[-radius : radius + 1, -radius : radius + 1]
+    centres = np.stack([i + 0.5 * (j % 2), j * np.sqrt(3.0) / 2.0], axis=-1).reshape(-1, 2)
+    dist = np.round(np.linalg.norm(centres, axis=1), 9)
+    angle = np.arctan2(centres[:, 1], centres[:, 0])
+    return centres[np.lexsort((angle, dist))[:n]]
+
+
+@lru_cache(maxsize=None)
+def compact_mean_distance(n: int) -> float:
+    """Mean distance from the centroid of the n hex cells nearest a cell centre."""
+    return mean_distance(compact_cells(n))
+
+
+def shape(positions: np.ndarray) -> tuple[float, float]:
+    """(normalised shape index, raw mean distance) of a set of module centres."""
+    raw = mean_distance(positions)
+    norm = compact_mean_distance(len(positions)) if len(positions) >= 2 else 0.0
+    return (raw / norm if norm > 0 else 1.0), raw
+
+
+def group_labels(snapshot: Snapshot) -> np.ndarray:
+    """(M,) the connected group of each active module (0, 1, ...); -1 for dormant ones."""
+    rows = np.flatnonzero(snapshot.active)
+    labels = np.full(len(snapshot.active), -1)
+    if rows.size == 0:
+        return labels
+    local = np.full(len(snapshot.active), -1)
+    local[rows] = np.arange(rows.size)
+    edges = local[snapshot.contacts] if len(snapshot.contacts) else np.zeros((0, 2), int)
+    edges = edges[(edges >= 0).all(axis=1)]
+    graph = coo_matrix((np.ones(len(edges)), (edges[:, 0], edges[:, 1])), shape=(rows.size,) * 2)
+    _, labels[rows] = connected_components(graph, directed=False)
+    return labels
+
+
+def group_sizes(snapshot: Snapshot) -> np.ndarray:
+    """Sizes of the connected groups of active modules (largest first)."""
+    labels = group_labels(snapshot)
+    return np.sort(np.bincount(labels[labels >= 0]))[::-1]
+
+
+#: How close to a goal point a module centre counts as on it (cell centres are exact).
+GOAL_TOLERANCE = 1e-6
+
+
+def light_reached(snapshot: Snapshot, scene: Scene) -> bool:
+    """True when an active module is on the light (within the scene's reach radius, or on one
+    of its goal points)."""
+    if scene.light is None or not snapshot.active.any():
+        return False
+    active = snapshot.positions[snapshot.active]
+    if scene.goal_points is not None:
+        d = np.linalg.norm(active[:, None] - scene.goal_points[None], axis=2)
+        return bool(d.min() <= GOAL_TOLERANCE)
+    d = np.linalg.norm(active - np.asarray(scene.light), axis=1)
+    return bool(d.min() <= scene.reach_radius)
+
+
+def potential_rho(positions: np.ndarray, potential: np.ndarray) -> float:
+    """Spearman rank correlation of potential against distance from the centroid (Fig. 5:
+    negative when the potential rises towards the group's centre); 0 when either is constant."""
+    if len(positions) < 3:
+        return 0.0
+    distance = np.linalg.norm(positions - positions.mean(axis=0), axis=1)
+    a, b = rankdata(distance), rankdata(potential)
+    a, b = a - a.mean(), b - b.mean()
+    norm = np.sqrt((a * a).sum() * (b * b).sum())
+    return float((a * b).sum() / norm) if norm > 0 else 0.0
+
+
+def final(snapshot: Snapshot) -> dict:
+    """Run-level figures of the last snapshot that the per-step rows do not hold."""
+    active = snapshot.active
+    return {
+        "potential_rho_final": potential_rho(snapshot.positions[active],
+                                             snapshot.potential[active]),
+        # a net (Fig. 10B) has thin strands: fewer neighbours per module than round spots
+        "neighbours_final": 2.0 * len(snapshot.contacts) / max(int(active.sum()), 1),
+    }
+
+
+def row(snapshot: Snapshot, scene: Scene, previous: dict | None = None) -> dict:
+    """One metrics.csv row for a snapshot; `previous` is the row of the step before (None at
+    the start). `steps_since_move` counts the control steps since a move was last completed
+    anywhere in the swarm (0 in a step that completes one, and at the start): a group that
+    cannot move shows it growing step by step, a slow one keeps it small."""
+    active, dead = snapshot.active, snapshot.failed_mask
+    sizes = group_sizes(snapshot)
+    index, raw = shape(snapshot.positions[active])
+    return {
+        "step": snapshot.step,
+        "active": int(active.sum()),
+        "dormant": int((~active & ~dead).sum()),
+        "failed": int(dead.sum()),
+        "groups": int(sizes.size),
+        "small_groups": int((sizes <= SMALL_GROUP).sum()),
+        "potential_region": int((snapshot.potential[active] > 0).sum()),
+        "shape_index": index,
+        "shape_raw": raw,
+        "light_reached": light_reached(snapshot, scene),
+        "moves": int(snapshot.moves_completed),
+        "moves_started": int(snapshot.moves_started),
+        "steps_since_move": (0 if previous is None or snapshot.moves_completed
+                             else previous["steps_since_move"] + 1),
+    }
+
+
+def summary(rows: list[dict]) -> dict:
+    """Run-level figures from the metric rows (steps 1..T, T the goal step or the last)."""
+    steps_to_light = next((r["step"] for r in rows if r["light_reached"]), None)
+    upto = [r for r in rows if r["step"] >= 1 and (steps_to_light is None or r["step"] <= steps_to_light)]
+    last = rows[-1]
+    return {
+        "steps_run": last["step"],
+        "active_final": last["active"],
+        "dormant_final": last["dormant"],
+        "failed_final": last["failed"],
+        "groups_final": last["groups"],
+        "small_groups_final": last["small_groups"],
+        "large_groups_final": last["groups"] - last["small_groups"],
+        "steps_to_light": steps_to_light,
+        "shape_index_mean": _mean(upto, "shape_index"),
+        "shape_raw_mean": _mean(upto, "shape_raw"),
+        "moves_per_step": _mean(upto, "moves"),
+        "moves_started_per_step": _mean(upto, "moves_started"),
+        "steps_since_move_final": last["steps_since_move"],
+        "longest_stall": max(r["steps_since_move"] for r in rows),
+    }
+
+
+def _mean(rows: list[dict], column: str) -> float | None:
+    return float(np.mean([r[column] for r in rows])) if rows else None

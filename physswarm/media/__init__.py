@@ -1,0 +1,1 @@
+"""What a person looks at: rendering, videos, snapshots, panels, plots and the HTML report."""

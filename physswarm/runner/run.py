@@ -1,0 +1,173 @@
+"""The runner: world -> substrate -> controller loop, with metrics, progress and clean outputs.
+
+`run` steps a substrate, records one metrics row per control step, hands every snapshot to the
+observers (video, snapshots), and writes ``summary.json`` and ``metrics.csv``. Outputs are
+written whole or not at all (temporary file, then rename); an interrupted run (SIGINT,
+SIGTERM, SIGHUP) still writes what it did, with ``"interrupted": true`` in the summary, and
+so does a run stopped by a violated invariant (``--check``).
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import signal
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from physswarm.core import invariants, metrics, registry
+from physswarm.core.contract import CheckedController, Observer, Substrate
+from physswarm.core.files import write_atomic
+from physswarm.core.interrupt import Interrupted, signal_of, stop_signals_noted
+from physswarm.scenario.world import World
+
+SUBSTRATES = ("lattice", "physics")
+DEFAULT_SUBSTRATE = "physics"
+
+
+def make_substrate(name: str, world: World, rng: np.random.Generator) -> Substrate:
+    """Build the named substrate for `world`, driving the world's controller (checked
+    against the contract at every call unless it is a bundled one)."""
+    controller = registry.controller_class(world.controller)(world.params)
+    if world.controller not in registry.BUNDLED:
+        controller = CheckedController(controller, world.controller)
+    if name == "lattice":
+        from physswarm.substrates.lattice.substrate import LatticeSubstrate
+
+        return LatticeSubstrate(world, controller, rng)
+    if name == "physics":
+        from physswarm.substrates.physics.substrate import PhysicsSubstrate
+        from physswarm.scenario.world import WorldError, lattice_only_keys_set
+
+        if refused := lattice_only_keys_set(world):
+            raise WorldError(f"world key '{refused[0]}' = {world.params[refused[0]]!r} has no "
+                             f"meaning on the physics substrate (a lattice-only program behaviour)")
+
+        return PhysicsSubstrate(world, controller, rng)
+    raise ValueError(f"unknown substrate '{name}': choose one of {', '.join(SUBSTRATES)}")
+
+
+@dataclass
+class RunResult:
+    summary: dict
+    rows: list[dict] = field(repr=False)
+    wall_time: float = 0.0
+
+
+def run(world: World, substrate: str = DEFAULT_SUBSTRATE, seed: int = 0, steps: int | None = None,
+        stop_at_light: bool | None = None, out: Path | None = None,
+        observers: list[Observer] = (), progress: bool | None = None,
+        check: bool = False) -> RunResult:
+    """Run `world` on `substrate` from `seed`; write outputs to `out` if given.
+
+    With `check`, the invariants (`physswarm.core.invariants`) are checked after every control
+    step; a violation ends the run there, recorded in the summary's ``violation``. A stop
+    signal (`physswarm.core.interrupt`) ends it after the step under way, with ``"interrupted":
+    true``. Either way what was done is written; only a stop before the start was recorded
+    propagates.
+    """
+    steps = world.steps if steps is None else steps
+    stop_at_light = world.stop_at_light if stop_at_light is None else stop_at_light
+    rng = np.random.default_rng(seed)
+    if progress is None:
+        progress = sys.stderr.isatty()
+    started = time.perf_counter()
+    rows: list[dict] = []
+    ended = None  # what stopped the run early: a stop signal or an invariant violation
+    bar = None
+    unfinished = True
+    # A stop signal is acted on between control steps: raised inside a step, from within
+    # numba's or Pymunk's compiled code, it would come out as a SystemError.
+    with stop_signals_noted() as stop:
+        try:  # from here on, whatever happens, the observers are closed (videos finished)
+            try:
+                sub = make_substrate(substrate, world, rng)
+                checker = invariants.checker(sub) if check else None
+                if checker is not None:
+                    checker.check(0)
+                snap = sub.snapshot(0)
+                rows.append(metrics.row(snap, sub.scene))
+                for obs in observers:
+                    obs.on_step(snap, sub.scene)
+                bar = _progress_bar(steps, world.name, substrate, progress)
+                for step in range(1, steps + 1):
+                    if stop.signum is not None:
+                        break
+                    sub.step(rng)
+                    if checker is not None:
+                        checker.check(step)
+                    snap = sub.snapshot(step)
+                    rows.append(metrics.row(snap, sub.scene, rows[-1]))
+                    for obs in observers:
+                        obs.on_step(snap, sub.scene)
+                    if bar is not None:
+                        bar.update(1)
+                        if step % 50 == 0:
+                            bar.set_postfix(active=rows[-1]["active"], groups=rows[-1]["groups"])
+                    if stop_at_light and rows[-1]["light_reached"]:
+                        break
+            except (KeyboardInterrupt, invariants.Violation) as exc:
+                if not rows:
+                    raise  # stopped before the start was recorded: nothing to write
+                ended = exc
+            if ended is None and stop.signum is not None:
+                ended = Interrupted(stop.signum)
+            unfinished = False
+        finally:
+            if bar is not None:
+                bar.close()
+            for obs in observers:
+                obs.close()
+            if not unfinished:
+                interrupted = isinstance(ended, KeyboardInterrupt)
+                summary = {
+                    "world": world.name,
+                    "substrate": substrate,
+                    "seed": seed,
+                    "params": {**world.params, "steps": steps, "stop_at_light": stop_at_light},
+                    "modules_initial": rows[0]["active"],
+                    **metrics.summary(rows),
+                    **metrics.final(snap),
+                    "interrupted": interrupted,
+                    "signal": signal.Signals(signal_of(ended)).name if interrupted else None,
+                    "violation": str(ended) if isinstance(ended, invariants.Violation) else None,
+                }
+                result = RunResult(summary, rows, time.perf_counter() - started)
+                if out is not None:
+                    write_outputs(Path(out), summary, rows)
+    return result
+
+
+def _progress_bar(total: int, world: str, substrate: str, enabled: bool):
+    if not enabled:
+        return None
+    from tqdm import tqdm
+
+    return tqdm(total=total, desc=f"{world} ({substrate})", unit="step", file=sys.stderr,
+                dynamic_ncols=True)
+
+
+def metrics_csv(rows: list[dict]) -> str:
+    buf = io.StringIO()
+    writer = csv.writer(buf, lineterminator="\n")
+    writer.writerow(metrics.COLUMNS)
+    for r in rows:
+        writer.writerow([int(v) if isinstance(v, bool) else repr(v) if isinstance(v, float) else v
+                         for v in (r[c] for c in metrics.COLUMNS)])
+    return buf.getvalue()
+
+
+def summary_json(summary: dict) -> str:
+    return json.dumps(summary, indent=2) + "\n"
+
+
+def write_outputs(out: Path, summary: dict, rows: list[dict]) -> None:
+    """Write DIR/summary.json and DIR/metrics.csv (each whole, or not at all)."""
+    out.mkdir(parents=True, exist_ok=True)
+    write_atomic(out / "metrics.csv", metrics_csv(rows))
+    write_atomic(out / "summary.json", summary_json(summary))

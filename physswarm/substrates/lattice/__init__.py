@@ -1,0 +1,1 @@
+"""The paper's discrete model: one module per cell of a hex lattice."""

@@ -1,0 +1,279 @@
+"""What a disk module senses: the per-face view from contacts, and the light.
+
+Faces are fixed in each body's frame: face k points at body angle + 60k degrees and covers the
+60-degree sector around it. A module within the touch distance (or bonded to it) is seen on the
+face whose sector holds its bearing. Two modules can fall in one sector of a deformed packing;
+the one nearer the face's middle keeps it and the other moves to its second-nearest face if that
+is free (else it is not seen this round, as a real sector sensor would see only one).
+
+A face with no module on it offers a *slot*: the place one diameter from the module that also
+touches the neighbour(s) beside the face: for a face with one occupied side face, the point
+touching the module and that pivot neighbour; for a flanked face (both sides occupied), the
+point touching both flankers, which is the module's mirror image across them (one diameter away
+on the lattice, where flankers are always 120 degrees apart; nearer on disks, where they may be
+up to 180 degrees apart). A slot overlapped by another module (the module itself excepted: it
+leaves its place), a wall or the arena edge "does not fit": the face is `blocked`, so the
+controller never picks it.
+
+One exception, a property of disks: a flanked slot that does not fit because of another module
+(the hole of a ring of four or five disks, which no disk fits in and which the lattice cannot
+have) offers an active module a *gap-closing* slot instead: the point on the way to it where
+the mover first touches that module. The flankers, bonded to the mover, yield as it squeezes
+in, and the ring gains a contact across it. The slot is held relative to the module it
+touches (`anchor`). A dormant module has no bonds to squeeze with: for it the face stays
+blocked.
+A slot nearer the module than a mover's arrival distance is where it already is: no move.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numba
+import numpy as np
+
+from physswarm.core import light as lightlib
+from physswarm.substrates.physics.motion import ARRIVAL
+from physswarm.substrates.physics.neighbours import Grid
+from physswarm.core.view import FACES, LIGHT_LIT, LIGHT_NONE, LIGHT_SHADOWED, FaceView
+
+SECTOR = np.pi / 3.0
+#: A slot fits if no other module centre is closer than this fraction of a contact distance.
+SLOT_CLEARANCE = 0.9
+
+
+@dataclass(frozen=True)
+class Geometry:
+    """Sizes the sensors work with, in world units."""
+
+    contact: float  # centre distance of touching modules (one diameter)
+    touch: float  # a module this close is seen on a face
+    latch: float  # active modules this close latch together
+    exclusion: float  # "within two faces": a mover blocks module starts this close
+    radius: float
+    walls: np.ndarray  # (k, 4) wall rectangles
+    bounds: tuple[float, float, float, float]  # closed arena (x0, y0, x1, y1)
+
+
+@dataclass(frozen=True)
+class Sensed:
+    """One reading of the whole swarm: the view of every module and what the substrate needs
+    to act on it (slot positions, touching pairs, the two-face neighbourhood)."""
+
+    view: FaceView  # rows = all modules
+    slots: np.ndarray  # (n, 6, 2) world position of each face's slot
+    seen: np.ndarray  # (E, 2) active pairs i < j that see each other (touching or bonded)
+    latchable: np.ndarray  # (L, 2) active pairs within latch distance, i < j
+    near: np.ndarray  # (K, 2) pairs within the exclusion distance, i < j (`Grid` order)
+    pivot: np.ndarray  # (n, 6) active neighbour on a face beside each face (face k-1 first; -1)
+    flank: np.ndarray  # (n, 6) the one on face k+1 where both beside face k are occupied (-1)
+    anchor: np.ndarray  # (n, 6) module each slot is held relative to: the pivot, or for a
+    # gap-closing slot the module it touches (-1: none)
+
+
+@numba.njit(cache=True)
+def see_each_other(neighbour, seen_keys, n):
+    """(n, 6): do the neighbours on faces k and k + 1 see each other (their pair key
+    i * n + j, i < j, is among the sorted `seen_keys`)?"""
+    linked = np.zeros(neighbour.shape, dtype=np.bool_)
+    for i in range(neighbour.shape[0]):
+        for k in range(6):
+            a, b = neighbour[i, k], neighbour[i, (k + 1) % 6]
+            if a >= 0 and b >= 0:
+                key = min(a, b) * n + max(a, b)
+                at = np.searchsorted(seen_keys, key)
+                linked[i, k] = at < seen_keys.size and seen_keys[at] == key
+    return linked
+
+
+@numba.njit(cache=True)
+def place_on_faces(observer, other, bearing, n):
+    """(n, 6) module seen on each face (-1: none) from directed contacts (`bearing` in the
+    observer's frame). Each contact goes to the face whose sector holds its bearing; of two on
+    one face the one nearer the face's middle keeps it (the first listed on a tie), and the
+    other takes its second-nearest face if no contact holds that one."""
+    on_face = np.full((n, 6), -1, dtype=np.int64)
+    miss_of = np.full((n, 6), np.inf)
+    face = np.empty(observer.size, dtype=np.int64)
+    miss = np.empty(observer.size)
+    for k in range(observer.size):
+        face[k] = np.int64(np.round(bearing[k] / SECTOR)) % 6
+        miss[k] = (bearing[k] - face[k] * SECTOR + np.pi) % (2 * np.pi) - np.pi
+        i = observer[k]
+        if abs(miss[k]) < miss_of[i, face[k]]:
+            miss_of[i, face[k]] = abs(miss[k])
+            on_face[i, face[k]] = other[k]
+    taken = on_face >= 0
+    second_of = np.full((n, 6), np.inf)
+    for k in range(observer.size):
+        i = observer[k]
+        if on_face[i, face[k]] == other[k]:
+            continue
+        second = (face[k] + (1 if miss[k] >= 0 else -1)) % 6
+        off = SECTOR - abs(miss[k])
+        if not taken[i, second] and off < second_of[i, second]:
+            second_of[i, second] = off
+            on_face[i, second] = other[k]
+    return on_face
+
+
+def rect_distance(points: np.ndarray, rects: np.ndarray) -> np.ndarray:
+    """(n,) distance from each point to the nearest rectangle (inf if there are none)."""
+    if len(rects) == 0:
+        return np.full(len(points), np.inf)
+    px, py = points[:, 0:1], points[:, 1:2]
+    dx = np.maximum(np.maximum(rects[None, :, 0] - px, 0.0), px - rects[None, :, 2])
+    dy = np.maximum(np.maximum(rects[None, :, 1] - py, 0.0), py - rects[None, :, 3])
+    return np.hypot(dx, dy).min(axis=1)
+
+
+def walled(points: np.ndarray, geo: Geometry) -> np.ndarray:
+    """(n,) True where a module centred at the point would overlap a wall or the arena edge."""
+    x0, y0, x1, y1 = geo.bounds
+    r = geo.radius * SLOT_CLEARANCE
+    outside = ((points[:, 0] < x0 + r) | (points[:, 0] > x1 - r)
+               | (points[:, 1] < y0 + r) | (points[:, 1] > y1 - r))
+    return outside | (rect_distance(points, geo.walls) < r)
+
+
+def far_intersection(a: np.ndarray, b: np.ndarray, away: np.ndarray, c: float) -> np.ndarray:
+    """Point at distance c from both a and b (on the side away from `away`); where a and b are
+    more than 2c apart, the nearest such point: their midpoint."""
+    mid = 0.5 * (a + b)
+    ab = b - a
+    half = 0.5 * np.linalg.norm(ab, axis=-1, keepdims=True)
+    normal = np.stack([-ab[..., 1], ab[..., 0]], axis=-1) / np.maximum(2 * half, 1e-12)
+    height = np.sqrt(np.maximum(c * c - half * half, 0.0))
+    side = np.sign(((mid - away) * normal).sum(axis=-1, keepdims=True))
+    side = np.where(side == 0, 1.0, side)
+    return mid + side * height * normal
+
+
+def fit_slots(grid: Grid, mod: np.ndarray, own: np.ndarray, slots: np.ndarray,
+              piv: np.ndarray, flk: np.ndarray, squeezes: np.ndarray, geo: Geometry
+              ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Which of the slots of empty faces fit: (slots, fits, anchors), one row per face.
+
+    Row q is a face of module `mod[q]` (at `own[q]`) with slot `slots[q]`, pivot `piv[q]` and,
+    if flanked, second flanker `flk[q]` (-1 if not). A flanked slot that another module crowds
+    becomes, where `squeezes[q]` (an active module: it keeps bonds to its flankers as it
+    squeezes), the gap-closing slot where the mover first touches that module, its anchor.
+    """
+    fits = ~grid.any_within(slots, geo.contact * SLOT_CLEARANCE, besides=mod)
+    anchor = piv.copy()
+    closing = np.flatnonzero((flk >= 0) & ~fits & squeezes)
+    if closing.size:
+        ignore = np.stack([mod[closing], piv[closing], flk[closing]], axis=1)
+        part, met = grid.first_contact(own[closing], slots[closing], geo.contact, ignore)
+        slots = slots.copy()
+        slots[closing] = own[closing] + part[:, None] * (slots[closing] - own[closing])
+        fits[closing] = met >= 0
+        anchor[closing] = met
+    fits &= np.linalg.norm(slots - own, axis=1) >= ARRIVAL * geo.contact
+    return slots, fits, anchor
+
+
+def sense(positions: np.ndarray, angles: np.ndarray, active: np.ndarray, bonds, geo: Geometry,
+          moving: np.ndarray | None = None) -> Sensed:
+    """The face view of every module from the current body state (`bonds`: a `Bonds`;
+    `moving` modules do not latch until their move ends)."""
+    n = len(positions)
+    grid = Grid.build(positions, geo.exclusion)
+    near, squared = grid.pairs_within(geo.exclusion)
+    within = np.flatnonzero(squared <= geo.latch ** 2)
+    within = within[np.argsort(near[within, 0] * n + near[within, 1])]
+    close = near[within]  # sorted by pair
+    touching = squared[within] <= geo.touch ** 2
+    both_active = active[close[:, 0]] & active[close[:, 1]]
+    bonded = bonds.has(close[:, 0], close[:, 1])
+    seen_mask = both_active & (touching | bonded)
+    contact_mask = seen_mask | touching  # dormant modules are seen as obstacles when touching
+    free = np.ones(n, bool) if moving is None else ~moving
+    latchable = close[both_active & ~bonded & free[close[:, 0]] & free[close[:, 1]]]
+
+    # Directed contacts, each placed on the observer's face that holds its bearing.
+    pairs = close[contact_mask]
+    obs = np.concatenate([pairs[:, 0], pairs[:, 1]])
+    oth = np.concatenate([pairs[:, 1], pairs[:, 0]])
+    rel = positions[oth] - positions[obs]
+    bearing = np.arctan2(rel[:, 1], rel[:, 0]) - angles[obs]
+    on_face = place_on_faces(obs, oth, bearing, n)  # module seen on each face (any state)
+
+    is_active_nb = (on_face >= 0) & active[np.maximum(on_face, 0)]
+    neighbour = np.where(is_active_nb, on_face, -1)
+    dormant_there = (on_face >= 0) & ~is_active_nb
+    occupied = neighbour >= 0
+
+    # Slots of the empty faces (an occupied face's slot is its neighbour's place).
+    face_angle = angles[:, None] + np.arange(FACES)[None, :] * SECTOR
+    face_dir = np.stack([np.cos(face_angle), np.sin(face_angle)], axis=-1)  # (n, 6, 2)
+    slots = positions[:, None, :] + geo.contact * face_dir
+    left, right = np.roll(neighbour, 1, axis=1), np.roll(neighbour, -1, axis=1)  # faces k-1, k+1
+    pivot = np.where(left >= 0, left, right)
+    flank = np.where((left >= 0) & (right >= 0), right, -1)
+    mod, fc = np.nonzero(~occupied)
+    own, out = positions[mod], face_dir[mod, fc]
+    piv, flk = pivot[mod, fc], flank[mod, fc]
+    flanked = flk >= 0
+    single = (piv >= 0) & ~flanked
+    # touching the module and its pivot: the intersection on the face's side
+    around = far_intersection(own, positions[np.maximum(piv, 0)], own - 2 * geo.contact * out,
+                               geo.contact)
+    # touching both flankers, on the side away from the module
+    beside = far_intersection(positions[np.maximum(piv, 0)], positions[np.maximum(flk, 0)], own,
+                               geo.contact)
+    empty_slots = np.where(single[:, None], around,
+                           np.where(flanked[:, None], beside, slots[mod, fc]))
+    empty_slots, fits, anchor_of = fit_slots(grid, mod, own, empty_slots, piv, flk, active[mod],
+                                             geo)
+    slots[mod, fc] = empty_slots
+    anchor = pivot.copy()
+    anchor[mod, fc] = anchor_of
+    wall = np.zeros((n, FACES), dtype=bool)
+    wall[mod, fc] = walled(empty_slots, geo)
+    crowded = np.zeros((n, FACES), dtype=bool)
+    crowded[mod, fc] = ~fits
+    blocked = dormant_there | wall | crowded  # all on empty faces
+
+    seen = close[seen_mask]
+    linked = see_each_other(neighbour, seen[:, 0] * n + seen[:, 1], n)  # seen is sorted
+    # the lattice's scan order: rows bottom to top, left to right within a row
+    rank = np.empty(n, dtype=np.int64)
+    row = np.round(positions[:, 1] / (geo.contact * np.sqrt(3) / 2))
+    rank[np.lexsort((positions[:, 0], row))] = np.arange(n)
+    view = FaceView(rows=np.arange(n), neighbour=neighbour, blocked=blocked, wall=wall,
+                    linked=linked, light_dir=np.zeros((n, 2)), light=np.zeros(n, np.int8),
+                    scan_rank=rank)
+    return Sensed(view=view, slots=slots, seen=seen, latchable=latchable, near=near,
+                  pivot=pivot, flank=flank, anchor=anchor)
+
+
+def sense_light(source, positions: np.ndarray, angles: np.ndarray, rows: np.ndarray,
+                geo: Geometry) -> tuple[np.ndarray, np.ndarray]:
+    """Light direction in each body's frame and the exposure code, for modules `rows`.
+
+    Lit unless the segment from the source to the centre passes within a radius of another
+    module's centre (module shadow) or crosses a wall (wall shadow), as in `physswarm.core.light`.
+    """
+    n = len(positions)
+    direction, code = np.zeros((n, 2)), np.full(n, LIGHT_NONE, dtype=np.int8)
+    if source is None or rows.size == 0:
+        return direction, code
+    world = lightlib.directions(source, positions[rows])
+    c, s = np.cos(-angles[rows]), np.sin(-angles[rows])
+    direction[rows] = np.stack([c * world[:, 0] - s * world[:, 1],
+                                s * world[:, 0] + c * world[:, 1]], axis=1)
+    module_shadow = lightlib.shadowed_by_points(source, positions[rows], positions, geo.radius,
+                                                exclude=rows)
+    wall_shadow = lightlib.shadowed_by_rects(source, positions[rows], geo.walls)
+    code[rows] = np.where(wall_shadow, LIGHT_NONE,
+                          np.where(module_shadow, LIGHT_SHADOWED, LIGHT_LIT))
+    return direction, code
+
+
+def subview(view: FaceView, rows: np.ndarray) -> FaceView:
+    """The rows `rows` of a whole-swarm view (rows are module indices)."""
+    return FaceView(rows=view.rows[rows], neighbour=view.neighbour[rows],
+                    blocked=view.blocked[rows], wall=view.wall[rows], linked=view.linked[rows],
+                    light_dir=view.light_dir[rows], light=view.light[rows],
+                    scan_rank=view.scan_rank[rows])

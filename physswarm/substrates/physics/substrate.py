@@ -1,0 +1,334 @@
+"""The continuous substrate: one control step of a module controller on Pymunk disks.
+
+A control step runs the phases of `physswarm.core.contract.control_step`, as the lattice does:
+dormant random walk, light, token exchange, revival, moves, dormancy, except that the walk is
+physical: it is planned in the walk phase, dormant modules walk during the first move round,
+and revival is checked at its end. Moves run in
+`move_rounds` rounds of ``substeps / move_rounds`` Pymunk substeps. At the start of a round
+every module that has not yet had its chance this step competes for one
+(`physswarm.substrates.physics.contention`): a module decides when its fresh random draw is the lowest
+among the still-undecided modules within two faces (the exclusion distance) and none within
+two faces is moving. A module that decides to stay is done at once; a mover blocks its
+two-face neighbourhood until it arrives, and every move (with its drive back, if abandoned)
+ends with its round. Decisions are taken on the view as it was at the start of the round,
+which no module moving at the time can have changed. No module IDs enter any decision:
+contention is settled by the draws alone.
+
+Measured finding: on disks the world's guard should be ``guard = "every"`` (the link-aware
+guard at every neighbour count). With the program's guard (2-3 neighbours only) a module with
+one or four-plus neighbours may leave a spot that only it held together; the lattice forgives
+this because its cells re-touch at once, disks do not, and the group splits.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from physswarm.hardware import imperfect as hardware
+from physswarm.core.contract import MessageChannel, PerfectChannel, control_step
+from physswarm.scenario.layout import start_positions
+from physswarm.substrates.physics.contention import neighbour_lists, take_turns
+from physswarm.substrates.physics.joints import Bonds
+from physswarm.substrates.physics.motion import Drive, Moves
+from physswarm.substrates.physics.neighbours import Grid, pairs_near
+from physswarm.substrates.physics.sensing import Geometry, Sensed, sense, sense_light, subview
+from physswarm.substrates.physics.space import Bodies, arena_bounds, build_space
+from physswarm.core.snapshot import Scene, Snapshot
+from physswarm.substrates.physics.stability import settle_substeps
+from physswarm.core.view import FACES
+from physswarm.scenario.world import World
+
+#: "Within two faces", in contact distances: on the hex packing exactly the 18 cells at hex
+#: distance 1 or 2 (centre distances 1, 1.73, 2; the next ring starts at 2.65).
+EXCLUSION = 2.5
+#: A module touching the light source's cell or its neighbours' (centre within ~1.05).
+REACH_RADIUS = 1.05
+
+
+@dataclass(frozen=True)
+class PhysicsParams:
+    """The physics world keys (see `physswarm.scenario.world.SCHEMA`)."""
+
+    radius: float
+    damping: float
+    thrust: float
+    dt: float
+    substeps: int
+    move_rounds: int
+    move_timeout: int
+    iterations: int
+    stiffness: float
+    bond_damping: float
+    break_force: float
+    latch: float
+    touch: float
+
+    @classmethod
+    def from_world(cls, p: dict) -> "PhysicsParams":
+        return cls(radius=p["module_radius"], damping=p["damping"], thrust=p["thrust"],
+                   dt=p["dt"], substeps=p["substeps"], move_rounds=p["move_rounds"],
+                   move_timeout=p["move_timeout"], iterations=p["solver_iterations"],
+                   stiffness=p["bond_stiffness"], bond_damping=p["bond_damping"],
+                   break_force=p["break_force"], latch=p["latch_distance"],
+                   touch=p["touch_distance"])
+
+
+class PhysicsSubstrate:
+    """Disk modules, magnetic bonds and walls of one world; `step` runs one control step.
+
+    A `physswarm.core.contract.Substrate`."""
+
+    name = "physics"
+    hardware: hardware.Hardware  # set by hardware.fit
+
+    def __init__(self, world: World, controller, rng: np.random.Generator,
+                 layout: tuple[np.ndarray, np.ndarray] | None = None):
+        """`layout` = (positions, active) replaces the world's start (tests place modules)."""
+        self.world, self.controller = world, controller
+        self.channel: MessageChannel = PerfectChannel()
+        self.params = prm = PhysicsParams.from_world(world.params)
+        positions, active = start_positions(world, rng) if layout is None else layout
+        positions = np.asarray(positions, float)
+        contact = 2.0 * prm.radius
+        walls = world.wall_rects()
+        self.geo = Geometry(contact=contact, touch=prm.touch * contact, latch=prm.latch * contact,
+                            exclusion=EXCLUSION * contact, radius=prm.radius, walls=walls,
+                            bounds=arena_bounds(world.extent, prm.radius))
+        self.space, bodies = build_space(positions, prm.radius, walls, self.geo.bounds,
+                                         prm.damping, prm.iterations)
+        self.bodies = Bodies(self.space, bodies)
+        self.bonds = Bonds(self.space, bodies, prm.stiffness, prm.bond_damping, prm.break_force,
+                           rest=contact)
+        n = len(positions)
+        self.active = np.asarray(active, bool).copy()
+        self.moves = Moves(n, Drive(prm.thrust, contact), prm.move_timeout)
+        self.potential = np.zeros(n)
+        self.light_dir = np.zeros((n, 2))
+        self.light_code = np.zeros(n, dtype=np.int8)
+        # dormant walk goal this step (nan: none), relative to the pivot it walks round, so
+        # that a free module it nudges on the way does not leave it out of touch
+        self.walk_target = np.full((n, 2), np.nan)
+        self.walk_pivot = np.full(n, -1, dtype=np.int64)  # -1: a step into the open
+        self._walkers = np.zeros(0, dtype=np.int64)  # modules with a walk goal
+        self.moved = 0  # moves started this step
+        self._completed_before = 0  # moves completed before this step
+        self.settle = settle_substeps(world.params)  # substeps without thrust ending a step
+        self.measure_overlap = False  # set True to track the deepest overlap at any substep
+        self.peak_overlap = 0.0
+        self.source = world.cell_centre(*world.light_source) if world.light else None
+        self.scene = Scene(size=world.extent, walls=walls,
+                           light=None if self.source is None else tuple(self.source),
+                           reach_radius=REACH_RADIUS * contact, radius=prm.radius)
+        self._sense()
+        self.bonds.add(self.sensed.latchable)
+        self._sense()
+        hardware.fit(self, world.params, rng)
+
+    @property
+    def n_modules(self) -> int:
+        return self.active.size
+
+    # --- sensing ------------------------------------------------------------------------------
+
+    def _sense(self) -> Sensed:
+        self.positions, self.velocities, self.angles = self.bodies.state()
+        self.sensed = sense(self.positions, self.angles, self.active, self.bonds, self.geo,
+                            self.moves.moving)
+        return self.sensed
+
+    def view(self, rows: np.ndarray):
+        """The current face view of modules `rows` (with the light as last sensed)."""
+        view = replace(self.sensed.view, light_dir=self.light_dir, light=self.light_code)
+        return subview(view, np.asarray(rows))
+
+    # --- one control step ---------------------------------------------------------------------
+
+    def step(self, rng: np.random.Generator) -> None:
+        self._completed_before = self.moves.completed
+        control_step(self, rng)
+
+    def sense_light(self) -> None:
+        self.light_dir, self.light_code = sense_light(self.source, self.positions, self.angles,
+                                                      np.flatnonzero(self.active), self.geo)
+
+    def move(self, noise: np.ndarray, dormant: np.ndarray, rng: np.random.Generator) -> None:
+        """`move_rounds` rounds of moves; the planned dormant walk runs in the first, after
+        which revival is checked."""
+        prm = self.params
+        self._walkers = np.flatnonzero(~np.isnan(self.walk_target[:, 0]))
+        waiting = self.active & ~self.moves.moving  # who still has this step's chance to move
+        self.moved = 0
+        per_round = prm.substeps // prm.move_rounds
+        fresh = True  # the view was sensed from the bodies as they are now
+        for round_ in range(prm.move_rounds):
+            if not fresh:
+                self._sense()
+            self.bonds.add(self.sensed.latchable)
+            self.moved += self._start_moves(waiting, noise, rng)
+            settle = self.settle if round_ == prm.move_rounds - 1 else 0
+            for _ in range(per_round - settle):
+                self._substep()
+            # Every move ends with its round: a return still under way stops where it is, in
+            # the last round `settle` substeps before its end, so that a control step ends
+            # with no module driving into another and the contacts of its last impacts
+            # settled. The dormant walk ends with the first round.
+            ending = np.flatnonzero(self.moves.moving)
+            self.moves.count_cut_short(ending)
+            self._settle(ending, self.bodies.state()[0])
+            self._walkers = np.zeros(0, dtype=np.int64)
+            for _ in range(settle):
+                self._substep()
+            fresh = False
+            if round_ == 0 and dormant.size:
+                self._revive(dormant)  # senses afresh
+                fresh = True
+
+    def fall_dormant(self, sleepers: np.ndarray) -> None:
+        """A module going dormant lets go of its bonds and stops its move."""
+        self.bonds.release(sleepers)
+        self.moves.stop(sleepers)
+        self._sense()
+
+    def fail(self, modules: np.ndarray, release_bonds: bool) -> None:
+        """A failed module stops its move and thrusts no more; it lets go of its bonds (an
+        inert obstacle) or keeps them (dead weight)."""
+        if release_bonds:
+            self.bonds.release(modules)
+        self.moves.stop(modules)
+        self._sense()
+
+    def walk_dormant(self, dormant: np.ndarray, rng: np.random.Generator) -> None:
+        """Each dormant module's walk this step: the slot of the face its controller picks,
+        held relative to the neighbour beside that face (if any)."""
+        self.walk_target[:] = np.nan
+        self.walk_pivot[:] = -1
+        if dormant.size == 0:
+            return
+        picks = self.controller.draw_uniform(rng, self.n_modules)
+        faces = self.controller.dormant_steps(self.view(dormant), picks[dormant])
+        walkers, faces = dormant[faces >= 0], faces[faces >= 0]
+        pivot = self.sensed.pivot[walkers, faces]
+        self.walk_pivot[walkers] = pivot
+        self.walk_target[walkers] = (self.sensed.slots[walkers, faces]
+                                     - np.where(pivot[:, None] >= 0, self.positions[pivot], 0.0))
+
+    def _revive(self, dormant: np.ndarray) -> None:
+        """Revival, once the first round has carried the dormant walk out: the lattice walks,
+        then revives what touches an active module, then moves. Checked before the walk, a
+        module that has just gone dormant would be revived where it stood, still holding
+        together the neck it was in (on disks 86% of revivals were within 0.1 diameters of
+        where the module went dormant, 5% on the lattice), and groups would hardly split.
+        A revived module took no part in this step's exchange (potential 0: it stays put);
+        the next round's decisions see it as active."""
+        self._sense()
+        revived = dormant[self.controller.revives(self.view(dormant))]
+        if revived.size:
+            self.active[revived] = True
+            self._sense()
+
+    def _start_moves(self, waiting: np.ndarray, noise: np.ndarray, rng: np.random.Generator
+                     ) -> int:
+        """Let waiting modules decide, locally one at a time; start the moves. Returns count.
+
+        Every waiting module with no mover within two faces draws a number; one decides when
+        its draw is the lowest of the still-undecided ones within two faces. A decision reads
+        only the module's view at the start of the round, so each is computed once here, and
+        the passes of that local protocol reduce to one scan in draw order (`take_turns`).
+        """
+        near = self.sensed.near
+        starts, others = neighbour_lists(near, self.n_modules)
+        eligible = waiting & ~self.moves.moving
+        eligible[near[:, 0][self.moves.moving[near[:, 1]]]] = False
+        eligible[near[:, 1][self.moves.moving[near[:, 0]]]] = False
+        draw = rng.random(self.n_modules)
+        rows = np.flatnonzero(eligible)
+        wants = np.full(self.n_modules, -1, dtype=np.int64)
+        wants[rows] = self.controller.moves(self.view(rows), self.channel, self.potential,
+                                            noise[rows])
+        decided = take_turns(np.argsort(draw, kind="stable"), starts, others, eligible,
+                             wants >= 0)
+        waiting[decided] = False
+        movers = decided[wants[decided] >= 0]
+        if movers.size:
+            self._begin(movers, wants[movers])
+        return int(movers.size)
+
+    def _begin(self, movers: np.ndarray, faces: np.ndarray) -> None:
+        """Turn chosen faces into moves: keep the pivot (and flanker) bonds, release the rest."""
+        pivot, flank = self.sensed.pivot[movers, faces], self.sensed.flank[movers, faces]
+        keep = np.stack([pivot, flank], axis=1)
+        self.bonds.add(np.concatenate([np.stack([movers, pivot], 1),
+                                       np.stack([movers, flank], 1)[flank >= 0]]))
+        self.bonds.release(movers, keep_partner=keep)
+        anchor = self.sensed.anchor[movers, faces]
+        self.moves.start(movers, anchor, flank, (flank >= 0) & (anchor == pivot),
+                         self.sensed.slots[movers, faces], self.positions)
+
+    def command_move(self, module: int, face: int) -> bool:
+        """Start a move of `module` through `face` as if its controller chose it, if the face is
+        a candidate (empty, beside an occupied face); returns whether it started."""
+        view = self.sensed.view
+        beside = view.occupied[module, [(face - 1) % FACES, (face + 1) % FACES]].any()
+        if not (view.empty[module, face] and beside) or self.moves.moving[module]:
+            return False
+        self._begin(np.array([module]), np.array([face]))
+        return True
+
+    def run_substeps(self, count: int) -> None:
+        """Advance the physics by `count` substeps with no new decisions (tests, benchmarks)."""
+        for _ in range(count):
+            self._substep()
+        self._sense()
+
+    def _substep(self) -> None:
+        pos, vel = self.bodies.motion()
+        arrived, movers, thrust = self.moves.advance(pos, vel)
+        self._settle(arrived, pos)
+        force = np.zeros_like(pos)
+        force[movers] = thrust
+        walkers = self._walkers
+        if walkers.size:
+            pivot = self.walk_pivot[walkers]
+            goal = self.walk_target[walkers] + np.where(pivot[:, None] >= 0, pos[pivot], 0.0)
+            force[walkers] = self.moves.drive.towards(goal, pos[walkers], vel[walkers])
+        self.bonds.break_overloaded(pos)
+        self.bodies.set_forces(self.hardware.actuate(force))
+        self.space.step(self.params.dt)
+        if self.measure_overlap:
+            self.peak_overlap = max(self.peak_overlap, self._overlap(self.bodies.state()[0]))
+
+    def _settle(self, modules: np.ndarray, pos: np.ndarray) -> None:
+        """End the moves of `modules` and latch them to every active, still module within
+        latch distance (arrived movers latch on arrival)."""
+        if modules.size == 0:
+            return
+        self.moves.stop(modules)
+        modules = modules[self.active[modules]]
+        self.bonds.add(pairs_near(modules, pos, self.active & ~self.moves.moving, self.geo.latch))
+
+    def _overlap(self, pos: np.ndarray) -> float:
+        """Deepest overlap of two modules, in diameters."""
+        _, squared = Grid.build(pos, self.geo.contact).pairs_within(self.geo.contact)
+        if squared.size == 0:
+            return 0.0
+        return float((self.geo.contact - np.sqrt(squared.min())) / self.geo.contact)
+
+    # --- what the outside world sees ----------------------------------------------------------
+
+    def contacts(self) -> np.ndarray:
+        """(E, 2) active pairs that are bonded or touching."""
+        return self.sensed.seen
+
+    def snapshot(self, step: int) -> Snapshot:
+        """Module state at the end of control step `step`."""
+        return Snapshot(step=step, positions=self.positions.copy(), angles=self.angles.copy(),
+                        active=self.active.copy(), potential=self.potential.copy(),
+                        light=self.light_code.copy(), contacts=self.contacts(),
+                        moves_started=self.moved,
+                        moves_completed=self.moves.completed - self._completed_before,
+                        failed=self.hardware.failed.copy(),
+                        extra={"overlap": self._overlap(self.positions),
+                               "moves_abandoned": self.moves.abandoned,
+                               "bonds_broken": self.bonds.broken})
