@@ -59,3 +59,7 @@ class LightBaseline:
 
     def goes_dormant(self, own_potential: np.ndarray, rng: np.random.Generator) -> np.ndarray:
         return np.zeros(own_potential.size, dtype=bool)
+
+
+#: The class the registry finds this module's controller by.
+CONTROLLER = LightBaseline

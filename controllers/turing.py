@@ -579,3 +579,7 @@ class TuringController:
     def goes_dormant(self, own_potential: np.ndarray, rng: np.random.Generator) -> np.ndarray:
         """Step 6."""
         return goes_dormant(own_potential, self.params, rng)
+
+
+#: The class the registry finds this module's controller by.
+CONTROLLER = TuringController

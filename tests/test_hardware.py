@@ -16,7 +16,7 @@ from physswarm.hardware import imperfect as hardware
 from physswarm.scenario import world as worlds
 from physswarm.core.contract import control_step
 from physswarm.hardware.imperfect import Hardware, HardwareParams, LossyChannel
-from physswarm.core.invariants import checker
+from physswarm.core import registry
 from physswarm.runner.run import make_substrate
 from physswarm.core.view import LIGHT_LIT, LIGHT_NONE, LIGHT_SHADOWED
 
@@ -175,7 +175,7 @@ def test_a_failed_module_never_moves_again(substrate, steps, bonds):
     world = worlds.load("light", [*SMALL, "failure_rate=0.01", f"failed_bonds={bonds}"])
     rng = np.random.default_rng(9)
     sub = make_substrate(substrate, world, rng)
-    check = checker(sub)  # also holds failed modules failed (and in their cell)
+    check = registry.substrate(sub.name).checker(sub)  # also holds failed modules failed (and in their cell)
     hw, since, where = sub.hardware, {}, {}
     for step in range(1, steps + 1):
         control_step(sub, rng)
@@ -212,7 +212,7 @@ def test_noise_keeps_disks_physical_and_out_of_the_wall():
 
     sub = PhysicsSubstrate(world, controller_class("turing")(world.params), rng,
                            layout=(positions, np.ones(len(positions), bool)))
-    check = checker(sub)
+    check = registry.substrate(sub.name).checker(sub)
     for step in range(1, 31):
         control_step(sub, rng)
         check.check(step)
@@ -332,7 +332,7 @@ def test_the_checker_catches_a_failed_module_that_works_or_moves():
     world = worlds.load("light", [*SMALL, "failure_rate=0.5", "failure_cap=1"])
     rng = np.random.default_rng(11)
     sub = make_substrate("lattice", world, rng)
-    check = checker(sub)
+    check = registry.substrate(sub.name).checker(sub)
     control_step(sub, rng)
     check.check(1)
     dead = int(np.flatnonzero(sub.hardware.failed)[0])

@@ -9,6 +9,7 @@ import json
 import numpy as np
 import pytest
 
+from physswarm.core import registry
 from physswarm.cli import main as cli
 from physswarm.core import invariants
 from physswarm.scenario import world as worlds
@@ -18,7 +19,7 @@ from physswarm.runner.run import make_substrate, run
 
 def built(substrate: str, world: str = "aggregate", sets=()):
     sub = make_substrate(substrate, worlds.load(world, list(sets)), np.random.default_rng(1))
-    checker = invariants.checker(sub)
+    checker = registry.substrate(sub.name).checker(sub)
     checker.check(0)  # the start holds every invariant
     return sub, checker
 
@@ -81,7 +82,7 @@ def test_physics_bond_past_its_break_length():
     sub = PhysicsSubstrate(world, TuringController(world.params),
                            np.random.default_rng(0),
                            layout=(np.array([[10.0, 10.0], [10.0, 11.0]]), np.ones(2, bool)))
-    checker = invariants.checker(sub)
+    checker = registry.substrate(sub.name).checker(sub)
     checker.check(0)
     assert sub.bonds.pairs.tolist() == [[0, 1]]
     limit = sub.bonds.rest + sub.bonds.break_force / sub.bonds.stiffness

@@ -8,6 +8,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from physswarm.core import registry
 from physswarm.core import invariants
 from physswarm.substrates.physics import stability
 from physswarm.scenario import world as worlds
@@ -116,7 +117,7 @@ def test_a_bond_latched_as_the_moves_end_is_counted_in_the_settling():
     rng = np.random.default_rng(9)
     sub = PhysicsSubstrate(world, TuringController(world.params), rng)
     sub.settle = 6
-    checker = invariants.checker(sub)
+    checker = registry.substrate(sub.name).checker(sub)
     with pytest.raises(invariants.Violation, match="'overlap'"):
         for step in range(1, 21):
             sub.step(rng)

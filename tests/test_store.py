@@ -40,35 +40,78 @@ def test_a_key_names_everything_that_determines_the_result():
     assert base.params["steps"] == 25 and base.code == stores.code_version("turing", "lattice")
 
 
-def test_the_code_version_follows_the_model_source(tmp_path, monkeypatch):
-    import physswarm
-    from physswarm import controllers
+def _copy_checkout(to: Path) -> None:
+    import shutil
 
-    root = tmp_path / "physswarm"
-    (root / "substrates" / "physics").mkdir(parents=True)
-    (root / "substrates" / "lattice").mkdir(parents=True)
-    (tmp_path / "controllers").mkdir()  # beside the package, as in a checkout
-    (root / "substrates" / "lattice" / "substrate.py").write_text("A = 1\n")
-    (root / "substrates" / "physics" / "space.py").write_text("B = 1\n")
-    monkeypatch.setattr(physswarm, "__file__", str(root / "__init__.py"))
-    monkeypatch.setattr(controllers, "__file__", str(tmp_path / "controllers" / "__init__.py"))
+    repo = Path(__file__).resolve().parent.parent
+    for folder in ("physswarm", "controllers", "worlds"):
+        shutil.copytree(repo / folder, to / folder, ignore=shutil.ignore_patterns("__pycache__"))
+    shutil.copy(repo / "pyproject.toml", to)
 
-    def versions():
-        stores.code_version.cache_clear()
-        return stores.code_version("turing", "lattice"), stores.code_version("turing", "physics")
 
-    try:
-        lattice, physics = versions()
-        (root / "cli.py").write_text("drawing and commands do not change results\n")
-        assert versions() == (lattice, physics)
-        (root / "substrates" / "lattice" / "substrate.py").write_text("A = 2\n")
-        assert versions()[0] != lattice and versions()[1] == physics
-        (root / "substrates" / "physics" / "space.py").write_text("B = 2\n")
-        assert versions()[1] != physics
-        (tmp_path / "controllers" / "turing.py").write_text("C = 1\n")
-        assert all(a != b for a, b in zip(versions(), (lattice, physics)))  # both substrates
-    finally:
-        stores.code_version.cache_clear()
+def _in_copy(folder: Path, script: str) -> dict:
+    """Run `script` in the checkout copied to `folder` (its physswarm, not the installed one);
+    its last line of output, as JSON."""
+    done = subprocess.run([sys.executable, "-c", script], cwd=folder, capture_output=True,
+                          text=True, env={**os.environ, "PYTHONPATH": ""})
+    assert done.returncode == 0, done.stderr
+    return json.loads(done.stdout.splitlines()[-1])
+
+
+def test_the_key_follows_the_code_a_run_executes_and_nothing_else(tmp_path):
+    """The closure of imports decides: the command, the report and the analyses are in no run's
+    closure; the lattice is not in a disk run's; a second bundled controller is in neither of
+    the first's; a plug-in controller's own helper module is in its runs'."""
+    _copy_checkout(tmp_path)
+    (tmp_path / "plugin").mkdir()
+    (tmp_path / "plugin" / "helper.py").write_text("FACTOR = 1\n")
+    (tmp_path / "plugin" / "myctl.py").write_text(
+        "from helper import FACTOR\nfrom physswarm.controllers.turing import TuringController\n"
+        "class Mine(TuringController):\n    name = 'mine'\n")
+    found = _in_copy(tmp_path, f"""
+import json, sys
+from pathlib import Path
+sys.path.insert(0, {str(tmp_path / "plugin")!r})
+from physswarm.batch import closure
+from physswarm.core import registry
+def keys():
+    closure.code_version.cache_clear(); closure.closure.cache_clear()
+    return [closure.code_version("turing", "physics"), closure.code_version("turing", "lattice"),
+            closure.code_version("myctl:Mine", "physics")]
+def edit(path, text="\\n# an edit\\n"):
+    with open(path, "a") as fh:
+        fh.write(text)
+    return keys()
+first = keys()
+out = {{"command": edit("physswarm/cli/main.py") == first,
+       "report": edit("physswarm/media/report.py") == first,
+       "claims": edit("physswarm/analysis/claims.py") == first}}
+lattice = edit("physswarm/substrates/lattice/substrate.py")
+out["lattice"] = [lattice[0] == first[0], lattice[1] != first[1]]
+Path("controllers/second.py").write_text(
+    "from physswarm.controllers.turing import TuringController\\nCONTROLLER = TuringController\\n")
+out["second"] = keys()[:2] == lattice[:2]
+helper = edit({str(tmp_path / "plugin" / "helper.py")!r}, "FACTOR = 2\\n")
+out["helper"] = [helper[:2] == lattice[:2], helper[2] != lattice[2]]
+print(json.dumps(out))
+""")
+    assert found == {"command": True, "report": True, "claims": True, "lattice": [True, True],
+                     "second": True, "helper": [True, True]}
+
+
+def test_the_key_names_the_library_versions():
+    from physswarm.batch import closure
+
+    libraries = closure.closure(("physswarm.substrates.physics.backend", closure.RUNNER,
+                                 "physswarm.controllers.turing"))[1]
+    assert {entry.split("==")[0] for entry in libraries} >= {"numpy", "pymunk", "numba", "scipy"}
+    assert closure.library_versions()["pymunk"] == pymunk_version()
+
+
+def pymunk_version() -> str:
+    from importlib.metadata import version
+
+    return version("pymunk")
 
 
 def test_a_stored_run_is_not_run_again_and_reads_back_as_written(tmp_path):
@@ -237,14 +280,8 @@ def test_the_longest_runs_start_first_and_the_order_changes_no_result(tmp_path, 
 def test_every_module_a_disk_run_executes_is_in_its_key(tmp_path):
     """Edit, in a copy of the checkout, each physswarm module a disk run has imported: each
     edit must change the run's key, or the store would hand back runs of the old code."""
-    import shutil
-
-    repo = Path(__file__).resolve().parent.parent
-    ignore = shutil.ignore_patterns("__pycache__")
-    for folder in ("physswarm", "controllers", "worlds"):
-        shutil.copytree(repo / folder, tmp_path / folder, ignore=ignore)
-    shutil.copy(repo / "pyproject.toml", tmp_path)
-    script = f"""
+    _copy_checkout(tmp_path)
+    found = _in_copy(tmp_path, f"""
 import json, sys
 from pathlib import Path
 import physswarm
@@ -253,25 +290,75 @@ from physswarm.runner.run import run
 run(worlds.load("light", {SMALL!r}), "physics", 0, steps=2, progress=False)
 files = sorted({{Path(m.__file__).resolve() for name, m in list(sys.modules.items())
                 if name.split(".")[0] == "physswarm" and getattr(m, "__file__", None)}})
-from physswarm.batch import store
+from physswarm.batch import closure
 root = Path(physswarm.__file__).resolve().parent.parent
 assert root == Path({str(tmp_path)!r}).resolve(), root
-before = store.code_version("turing", "physics")
+before = closure.code_version("turing", "physics")
 unchanged = []
 for path in files:
     text = path.read_bytes()
     path.write_bytes(text + b"\\n# an edit\\n")
-    store.code_version.cache_clear()
-    if store.code_version("turing", "physics") == before:
+    closure.code_version.cache_clear()
+    closure.closure.cache_clear()
+    if closure.code_version("turing", "physics") == before:
         unchanged.append(str(path.relative_to(root)))
     path.write_bytes(text)
 print(json.dumps({{"files": [str(f.relative_to(root)) for f in files], "unchanged": unchanged}}))
-"""
-    done = subprocess.run([sys.executable, "-c", script], cwd=tmp_path, capture_output=True,
-                          text=True, env={**os.environ, "PYTHONPATH": ""})
-    assert done.returncode == 0, done.stderr
-    found = json.loads(done.stdout.splitlines()[-1])
+""")
     assert {"physswarm/substrates/physics/stability.py", "physswarm/core/invariants.py",
             "physswarm/substrates/physics/substrate.py", "controllers/turing.py"} <= set(found["files"])
-    # the bundled worlds' package marker holds no code: a world enters the key by its params
-    assert found["unchanged"] == ["worlds/__init__.py"], found["unchanged"]
+    # imported only to make the world's schema: what they can change of a run is its params,
+    # which are in the key (the other substrates' keys and defaults, the other controllers'
+    # keys, which a world of this one leaves out, the bundled worlds' package marker)
+    schema_only = {"worlds/__init__.py", "controllers/baseline.py",
+                   *(f"physswarm/substrates/{name}/{module}.py" for name in ("lattice", "program")
+                     for module in ("__init__", "backend"))}
+    assert set(found["unchanged"]) == schema_only, found["unchanged"]
+
+
+def test_a_substrate_from_outside_the_package_runs_a_sweep(tmp_path, monkeypatch):
+    from physswarm.core import registry
+
+    monkeypatch.syspath_prepend(str(Path(__file__).parent / "plugins"))
+    rows = batch.sweep("light", {"p": [0, 8]}, [0, 1], tmp_path / "toy.csv",
+                       substrates=("toy_substrate:BACKEND", "lattice"), steps=20,
+                       overrides=SMALL, store=Store(tmp_path / "store"),
+                       executor=Executor(workers=1), progress=False)
+    toy = [r for r in rows if r["substrate"] == "toy_substrate:BACKEND"]
+    lattice = [r for r in rows if r["substrate"] == "lattice"]
+    assert len(toy) == len(lattice) == 4
+    # the lattice under another name: the same runs, from the same seeds
+    assert [r["shape_index_mean"] for r in toy] == [r["shape_index_mean"] for r in lattice]
+    toy_key, lattice_key = batch.plan("light", {}, [0], ("toy_substrate:BACKEND", "lattice"), 20,
+                                      SMALL)
+    assert toy_key.code != lattice_key.code  # its own module is in its runs' code
+    with pytest.raises(worlds.WorldError, match="--substrate 'nowhere:BACKEND'"):
+        batch.parse_substrates("nowhere:BACKEND")
+    assert registry.substrate("toy_substrate:BACKEND").name == "toy"
+
+
+def test_prune_removes_only_runs_no_key_of_todays_code_reaches(tmp_path):
+    store = Store(tmp_path / "store")
+    keys = _keys(seeds=(0, 1), substrates=("lattice",), steps=5)
+    execute(keys, store, Executor(workers=1), progress=False)
+    stale = store.folder(keys[1])
+    d = json.loads((stale / "key.json").read_text())
+    (stale / "key.json").write_text(json.dumps({**d, "code": "0" * 16}))  # an older code's run
+    assert stores.prune(store, dry_run=True) == stores.Pruned(1, stores._size(stale), 0)
+    assert stale.is_dir()
+    assert stores.prune(store).removed == 1
+    assert not stale.exists() and store.has(keys[0])
+    assert stores.prune(store).removed == 0
+
+
+def test_a_dask_worker_with_other_libraries_is_refused():
+    from physswarm.batch import executor as executors
+    from physswarm.batch.closure import library_versions
+
+    class Cluster:
+        def run(self, function):
+            return {"tcp://a": library_versions(),
+                    "tcp://b": {**library_versions(), "pymunk": "6.0.0"}}
+
+    with pytest.raises(stores.StoreError, match="worker tcp://b has pymunk 6.0.0"):
+        executors._same_libraries(Cluster())

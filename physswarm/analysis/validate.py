@@ -48,11 +48,12 @@ class Battery:
         lattice-only key on disks), is a one-line `ClaimError` before anything runs."""
         for claim in self.claims():
             for sample in claim.samples:
-                refused = worlds.lattice_only_keys_set(sample.world)
-                if refused and "physics" in self.substrates:
-                    raise claimlib.ClaimError(
-                        f"claim '{claim.id}': world key '{refused[0]}' has no meaning on the "
-                        f"physics substrate (run this claims file with --substrate lattice)")
+                for substrate in self.substrates:
+                    if refused := worlds.refused_keys(sample.world, substrate):
+                        raise claimlib.ClaimError(
+                            f"claim '{claim.id}': world key '{refused[0]}' has no meaning on "
+                            f"the {substrate} substrate (run this claims file with --substrate "
+                            f"lattice)")
 
     def seed_list(self, claim: claimlib.Claim) -> list[int]:
         return claim.seed_list(self.quick, self.seeds)

@@ -23,9 +23,11 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable, Iterator
 
+from physswarm.core import registry
 from physswarm.core.interrupt import Interrupted, signal_number, signal_of
 from physswarm.runner.run import metrics_csv, run, summary_json
-from physswarm.batch.store import RunKey, Store
+from physswarm.batch.closure import library_versions
+from physswarm.batch.store import RunKey, Store, StoreError
 
 
 
@@ -60,10 +62,9 @@ class BatchInterrupted(Exception):
 
 def execute_key(key: RunKey, media: Media | None = None) -> tuple[str, str, bool, float, str | None]:
     """Run one key: (summary.json text, metrics.csv text, interrupted, seconds, media folder)."""
-    if key.substrate == "program":  # the published program, on Node.js: no media
-        from physswarm.substrates.program import harness as program
-
-        return program.execute(key)
+    backend = registry.substrate(key.substrate)
+    if backend.execute is not None:  # runs elsewhere (the published program, on Node.js): no media
+        return backend.execute(key)
     folder = Path(tempfile.mkdtemp(prefix="physswarm-media-")) if media else None
     observers = media.observers(key, folder) if media else []
     result = run(key.to_world(), substrate=key.substrate, seed=key.seed, progress=False,
@@ -105,12 +106,12 @@ def execute(keys: list[RunKey], store: Store, executor: Executor = Executor(),
 def _cost(key: RunKey) -> float:
     """A rough guess at a run's cost, so that the longest runs start first and no worker idles
     through a long last run: modules (the start group and the dormant ones) times steps (a
-    light run seldom needs more than a few thousand), disks ten times dearer. Only the order
-    of the runs follows from it, never their results."""
+    light run seldom needs more than a few thousand), times the substrate's own cost per
+    module-step. Only the order of the runs follows from it, never their results."""
     p = key.params
     modules = 3 * p["R"] * (p["R"] + 1) + 1 + p["q"] * p["width"] * p["height"]
     steps = min(p["steps"], 3000) if p["light"] and p["stop_at_light"] else p["steps"]
-    return modules * steps * (10 if key.substrate == "physics" else 1)
+    return modules * steps * registry.substrate(key.substrate).cost
 
 
 def _results(todo: list[RunKey], executor: Executor, media) -> Iterator[tuple[RunKey, tuple]]:
@@ -154,6 +155,7 @@ def _on_dask(todo, address: str, media):
                          "pip install \"physswarm[cluster]\"") from None
     client = Client(address)
     try:
+        _same_libraries(client)
         client.run(_without_profiler)
         futures = {client.submit(execute_key, key, media, pure=False): key for key in todo}
         for future in as_completed(list(futures)):
@@ -161,6 +163,19 @@ def _on_dask(todo, address: str, media):
     finally:
         client.cancel(list(futures))
         client.close()
+
+
+def _same_libraries(client) -> None:
+    """Refuse a cluster whose workers would compute with other library versions than the ones
+    this process keys the runs by (a silent mix of results in one store)."""
+    mine = library_versions()
+    for worker, theirs in sorted(client.run(library_versions).items()):
+        differ = sorted(set(mine.items()) ^ set(theirs.items()))
+        if differ:
+            name = differ[0][0]
+            raise StoreError(f"Dask worker {worker} has {name} {theirs.get(name, 'missing')}, "
+                             f"this machine {mine.get(name, 'missing')}: runs there would be "
+                             f"stored under keys that name this machine's libraries")
 
 
 def _without_profiler(dask_worker) -> None:

@@ -12,70 +12,30 @@ from __future__ import annotations
 
 import csv
 import hashlib
-import inspect
 import io
 import json
 import os
 import shutil
 import uuid
 from dataclasses import dataclass
-from functools import lru_cache
 from pathlib import Path
 
-import physswarm
+from physswarm.batch.closure import code_version
 from physswarm.core import registry
 from physswarm.scenario.world import World
 
 DEFAULT_STORE = Path("runs") / "store"
-#: The parts of physswarm whose source can change a run's result (not the CLI, drawing, the
-#: executor or the analyses): a change to one of them gives the runs it serves new keys.
-MODEL_SOURCES = ("__init__.py", "core/*.py", "hardware/*.py", "scenario/*.py", "runner/*.py",
-                 "substrates/__init__.py")
-#: ... and the bundled controllers (`physswarm.controllers`, wherever the package lives: beside
-#: `physswarm/` in an installed package, at the top of a checkout in an editable one).
-SUBSTRATE_SOURCES = {"lattice": ("substrates/lattice/*.py",), "physics": ("substrates/physics/*.py",)}
-#: The published program's runs depend on the harness and on the program's own text (hashed
-#: by content, so a copy elsewhere keys the same runs), not on the model.
-PROGRAM_SOURCES = ("core/metrics.py", "substrates/program/*.py", "substrates/program/driver.js")
-
-
 class StoreError(OSError):
     """A store that cannot be read or written (one line naming the path)."""
-
-
-@lru_cache(maxsize=None)
-def code_version(controller: str = registry.DEFAULT_CONTROLLER, substrate: str = "physics",
-                 program: str | None = None) -> str:
-    """Hash of the source of the model on `substrate`, and of a plug-in controller's module
-    when it is not bundled; on the "program" substrate, of the harness and the `program`."""
-    root = Path(physswarm.__file__).parent
-    patterns = PROGRAM_SOURCES if substrate == "program" else (*MODEL_SOURCES,
-                                                                *SUBSTRATE_SOURCES[substrate])
-    files = [(str(f.relative_to(root)), f)
-             for f in sorted({f for pattern in patterns for f in root.glob(pattern)})]
-    if substrate == "program":  # by content alone: a copy anywhere keys the same runs
-        files.append(("the program", Path(program)))
-    else:
-        from physswarm import controllers
-
-        files += [(f"controllers/{f.name}", f)
-                  for f in sorted(Path(controllers.__file__).parent.glob("*.py"))]
-        if controller not in registry.BUNDLED:
-            source = Path(inspect.getsourcefile(registry.controller_class(controller)))
-            files.append((source.name, source))
-    digest = hashlib.sha256()
-    for name, path in files:
-        digest.update(f"{name}\n".encode())
-        digest.update(path.read_bytes())
-    return digest.hexdigest()[:16]
 
 
 @dataclass(frozen=True)
 class RunKey:
     """What a run is a function of. `params` are the world's resolved keys, with `steps` and
-    `stop_at_light` those the run uses. A run of the published program (substrate "program")
-    also names the file it runs; the file's content is in `code`, so its path is not part of
-    the digest."""
+    `stop_at_light` those the run uses; `code` is the hash of the code it executes
+    (`physswarm.batch.closure`). A run of the published program (a substrate whose runs take a
+    file) also names the file it runs; the file's content is in `code`, so its path is not part
+    of the digest."""
 
     world: str
     params_json: str  # canonical JSON of the params (a dict is not hashable)
@@ -92,8 +52,9 @@ class RunKey:
             params["steps"] = steps
         if stop_at_light is not None:
             params["stop_at_light"] = stop_at_light
-        if (substrate == "program") != (program is not None):
-            raise ValueError("a program file is given for, and only for, the 'program' substrate")
+        if registry.substrate(substrate).takes_file != (program is not None):
+            raise ValueError(f"a file is given for, and only for, a substrate whose runs take "
+                             f"one (the program), not for '{substrate}'")
         program = None if program is None else str(Path(program).resolve())
         return cls(world=world.name, params_json=json.dumps(params, sort_keys=True),
                    substrate=substrate, seed=seed,
@@ -195,6 +156,39 @@ class Store:
             found.append(RunKey(d["world"], json.dumps(d["params"], sort_keys=True),
                                 d["substrate"], d["seed"], d["code"], d.get("program")))
         return found
+
+
+@dataclass(frozen=True)
+class Pruned:
+    """What `Store.prune` found: runs removed (or to remove), their bytes, runs it could not
+    check (a plug-in controller or a program file not found here), which it keeps."""
+
+    removed: int
+    freed: int
+    unchecked: int
+
+
+def _size(folder: Path) -> int:
+    return sum(f.stat().st_size for f in folder.rglob("*") if f.is_file())
+
+
+def prune(store: Store, dry_run: bool = False) -> Pruned:
+    """Remove the runs of `store` that no key of today's code can reach (their code hash is not
+    what the same world, substrate and controller give now); with `dry_run`, only count them.
+    Runs being written (``tmp/``) are another process's and are left alone."""
+    removed = freed = unchecked = 0
+    for folder in sorted((store.root / "runs").glob("*/")):
+        try:
+            d = json.loads((folder / "key.json").read_text())
+            now = code_version(d["params"]["controller"], d["substrate"], d.get("program"))
+        except (OSError, ValueError, KeyError, TypeError):
+            unchecked += 1  # cannot say what today's key is: kept
+            continue
+        if now != d["code"]:
+            removed, freed = removed + 1, freed + _size(folder)
+            if not dry_run:
+                shutil.rmtree(folder)
+    return Pruned(removed, freed, unchecked)
 
 
 def read_metrics(text: str) -> list[dict]:

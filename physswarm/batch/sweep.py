@@ -19,10 +19,10 @@ from pathlib import Path
 
 import numpy as np
 
+from physswarm.core import registry
 from physswarm.scenario import world as worlds
 from physswarm.batch.executor import Executor, execute
 from physswarm.core.files import write_atomic
-from physswarm.runner.run import SUBSTRATES
 from physswarm.batch.store import RunKey, Store
 
 #: Summary fields written for each run, after the grid keys and the seed.
@@ -61,16 +61,19 @@ def parse_seeds(text: str) -> list[int]:
     return seeds
 
 
-#: What a sweep can run on: the simulated substrates, and the published program
-#: (`physswarm.twin`) where a program file is given.
-SWEEP_SUBSTRATES = (*SUBSTRATES, "program")
-
-
-def parse_substrates(text: str, allowed: tuple[str, ...] = SUBSTRATES) -> list[str]:
-    """``lattice,physics`` -> ["lattice", "physics"]."""
+def parse_substrates(text: str, simulated: bool = True) -> list[str]:
+    """``lattice,physics`` -> ["lattice", "physics"]: registered names (only those physswarm
+    steps itself, if `simulated`; else also one that runs elsewhere, the published program)
+    or ``module:NAME``."""
+    allowed = sorted(registry.simulated_substrates() if simulated
+                     else registry.known_substrates())
     names = [name.strip() for name in text.split(",")]
     for name in names:
-        if name not in allowed:
+        try:
+            backend = registry.substrate(name) if name in allowed or ":" in name else None
+        except registry.SubstrateError as exc:
+            raise worlds.WorldError(f"--substrate '{name}': {exc}") from None
+        if backend is None or (simulated and backend.build is None):
             raise worlds.WorldError(f"--substrate '{name}' is not one of {', '.join(allowed)}")
     return names
 
@@ -98,7 +101,7 @@ def plan(world_name: str, grid: dict[str, list], seeds: list[int], substrates=("
 
 
 def sweep(world_name: str, grid: dict[str, list], seeds: list[int], out: Path,
-          substrates=("lattice",), steps: int | None = None, overrides=(),
+          substrates=(registry.DEFAULT_SUBSTRATE,), steps: int | None = None, overrides=(),
           store: Store | None = None, executor: Executor = Executor(),
           progress: bool | None = None, program: Path | None = None) -> list[dict]:
     """Run every grid point on every substrate for every seed (those not already in the

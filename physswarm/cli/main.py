@@ -354,7 +354,7 @@ def cmd_sweep(args) -> int:
 
     grid = batch.parse_grid(args.grid)
     seeds = batch.parse_seeds(args.seeds)
-    substrates = batch.parse_substrates(args.substrate, batch.SWEEP_SUBSTRATES)
+    substrates = batch.parse_substrates(args.substrate, simulated=False)
     if args.out.is_dir():
         raise UsageError(f"--out '{args.out}' is a folder: give a CSV file")
     store, executor = _executor(args)
@@ -685,6 +685,7 @@ def os_error_text(exc: OSError) -> str:
 def main(argv: list[str] | None = None) -> int:
     from physswarm.analysis.claims import ClaimError
     from physswarm.core.contract import ControllerError
+    from physswarm.core.registry import SubstrateError
     from physswarm.batch.executor import BatchInterrupted
     from physswarm.analysis.regress import BaselineError
     from physswarm.batch.store import StoreError
@@ -701,7 +702,7 @@ def main(argv: list[str] | None = None) -> int:
             sys.stdout.flush()  # here, not at exit, so that a closed pipe is reported
             return status
         except (worlds.WorldError, UsageError, StoreError, ClaimError, SuiteError,
-                BaselineError, ControllerError, ProgramError) as exc:
+                BaselineError, ControllerError, SubstrateError, ProgramError) as exc:
             print(f"physswarm: error: {exc}", file=sys.stderr)
             return 2
         except BatchInterrupted as exc:

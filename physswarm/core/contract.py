@@ -13,16 +13,13 @@ differ only in how they carry out a phase, never in the order.
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Protocol
+from typing import Protocol
 
 import numpy as np
 
 from physswarm.core.keys import Key
 from physswarm.core.snapshot import Scene, Snapshot
 from physswarm.core.view import FACES, FaceView
-
-if TYPE_CHECKING:
-    from physswarm.hardware.imperfect import Hardware
 
 
 class MessageChannel(Protocol):
@@ -115,6 +112,22 @@ class Controller(Protocol):
         ...
 
 
+class Hardware(Protocol):
+    """The modules' hardware as a substrate and `control_step` use it: which modules have failed
+    and which are awake this step (`physswarm.hardware.imperfect.Hardware` is the model)."""
+
+    failed: np.ndarray
+    awake: np.ndarray
+
+    def begin_step(self, sub: "Substrate") -> None:
+        """This step's failures (marked on `sub`) and skipped steps."""
+        ...
+
+    def actuate(self, force: np.ndarray) -> np.ndarray:
+        """(n, 2) the thrust the motors give for the commanded `force` of every module."""
+        ...
+
+
 class Substrate(Protocol):
     """Where modules live: builds their views and carries out their controller's decisions.
 
@@ -125,10 +138,12 @@ class Substrate(Protocol):
     name: str
     controller: Controller
     channel: MessageChannel
-    hardware: Hardware
     scene: Scene
     active: np.ndarray
     potential: np.ndarray
+
+    @property
+    def hardware(self) -> Hardware: ...
 
     @property
     def n_modules(self) -> int: ...

@@ -1,28 +1,48 @@
-"""Controllers are chosen by name, not imported: bundled ones, ``module:Class``, entry points.
+"""Controllers and substrates are chosen by name, not imported: bundled ones, ``module:Name``,
+entry points.
 
-A world's ``controller`` key (and ``--controller``) names the module program. Another package
-can offer one under the entry-point group ``physswarm.controllers``::
+A world's ``controller`` key (and ``--controller``) names the module program; ``--substrate``
+names where the modules live. Another package can offer either under an entry-point group::
 
     [project.entry-points."physswarm.controllers"]
     mine = "mypackage.mycontroller:MyController"
+
+    [project.entry-points."physswarm.substrates"]
+    mine = "mypackage.mysubstrate:BACKEND"
+
+A substrate is a `Backend` record. The registry imports what a name stands for only when it
+is asked for, so the layers below the substrates never import them: they ask here.
 """
 
 from __future__ import annotations
 
 import importlib
+import importlib.util
+import pkgutil
+from dataclasses import dataclass, field
 from functools import lru_cache
 from importlib.metadata import entry_points
+from typing import Any, Callable
 
 from physswarm.core.contract import Controller, ControllerError
 from physswarm.core.keys import Key
 
 DEFAULT_CONTROLLER = "turing"
 ENTRY_POINT_GROUP = "physswarm.controllers"
-#: Controllers shipped with physswarm, by name.
-BUNDLED = {
-    "turing": "physswarm.controllers.turing:TuringController",
-    "baseline": "physswarm.controllers.baseline:LightBaseline",
-}
+
+
+def _bundled(package: str, attribute: str, default: str) -> dict[str, str]:
+    """Name -> ``module:attribute`` of every module of `package` (the default first, then by
+    name). Found, not listed, so that adding one changes no file another run executes."""
+    names = sorted(m.name for m in pkgutil.iter_modules(
+        importlib.util.find_spec(package).submodule_search_locations))
+    return {name: f"{package}.{name}:{attribute}"
+            for name in sorted(names, key=lambda n: (n != default, n))}
+
+
+#: Controllers shipped with physswarm, by name: each module of `physswarm.controllers` (the
+#: repository's controllers/), its controller class named by its ``CONTROLLER``.
+BUNDLED = _bundled("physswarm.controllers", "CONTROLLER", DEFAULT_CONTROLLER)
 #: What a controller class must offer (`physswarm.core.contract.Controller`).
 REQUIRED = ("dormant_steps", "potentials", "revives", "moves", "goes_dormant", "draw_uniform",
             "draw_move_noise")
@@ -31,24 +51,33 @@ REQUIRED = ("dormant_steps", "potentials", "revives", "moves", "goes_dormant", "
 @lru_cache(maxsize=None)
 def controller_class(name: str) -> type[Controller]:
     """The controller class `name` stands for, checked against the contract."""
-    path = BUNDLED.get(name)
-    if path is None and ":" in name:
-        path = name
-    if path is None:
-        found = {ep.name: ep for ep in entry_points(group=ENTRY_POINT_GROUP)}
-        if name not in found:
-            raise ControllerError(
-                f"unknown controller: bundled are {', '.join(BUNDLED)}; give module:Class, or a "
-                f"name registered under the entry-point group '{ENTRY_POINT_GROUP}'"
-                + (f" ({', '.join(sorted(found))})" if found else ""))
-        path = found[name].value
-    module_name, _, class_name = path.partition(":")
-    try:
-        cls = getattr(importlib.import_module(module_name), class_name)
-    except (ImportError, AttributeError) as exc:
-        raise ControllerError(f"cannot load '{path}': {exc}") from None
+    path = _path(name, BUNDLED, ENTRY_POINT_GROUP, "controller", ControllerError)
+    cls = _load(path, ControllerError)
     _check(cls, path)
     return cls
+
+
+def _path(name: str, bundled: dict[str, str], group: str, what: str, error: type) -> str:
+    """The ``module:Name`` that `name` stands for: bundled, given as such, or an entry point."""
+    if name in bundled:
+        return bundled[name]
+    if ":" in name:
+        return name
+    found = {ep.name: ep for ep in entry_points(group=group)}
+    if name not in found:
+        raise error(f"unknown {what}: bundled are {', '.join(bundled)}; give module:"
+                    f"{'Class' if what == 'controller' else 'NAME'}, or a name registered under "
+                    f"the entry-point group '{group}'"
+                    + (f" ({', '.join(sorted(found))})" if found else ""))
+    return found[name].value
+
+
+def _load(path: str, error: type):
+    module_name, _, attribute = path.partition(":")
+    try:
+        return getattr(importlib.import_module(module_name), attribute)
+    except (ImportError, AttributeError) as exc:
+        raise error(f"cannot load '{path}': {exc}") from None
 
 
 def _check(cls, path: str) -> None:
@@ -58,3 +87,83 @@ def _check(cls, path: str) -> None:
     keys = getattr(cls, "KEYS", None)
     if not isinstance(keys, dict) or not all(isinstance(k, Key) for k in keys.values()):
         raise ControllerError(f"'{path}' does not declare its world keys (a KEYS dict of Key)")
+
+
+class SubstrateError(ValueError):
+    """A substrate that cannot be found or is not a `Backend`; the message names it."""
+
+
+DEFAULT_SUBSTRATE = "physics"
+SUBSTRATE_GROUP = "physswarm.substrates"
+#: Substrates shipped with physswarm, by name: each package of `physswarm.substrates`, its
+#: `Backend` the ``BACKEND`` of its ``backend`` module; the default first, then by name (the
+#: order in which their keys join the world schema, and so of ``params`` in every summary.json).
+BUNDLED_SUBSTRATES = {name: path.replace(":BACKEND", ".backend:BACKEND") for name, path in
+                      _bundled("physswarm.substrates", "BACKEND", DEFAULT_SUBSTRATE).items()}
+
+
+def _no_problem(params: dict) -> str | None:
+    return None
+
+
+@dataclass(frozen=True)
+class Backend:
+    """A substrate backend: what a registry name stands for.
+
+    A simulated substrate has `build` (``build(world, controller, rng)`` gives a
+    `physswarm.core.contract.Substrate`, which `physswarm.runner` steps); one that runs
+    elsewhere (the published program, on Node.js) has `execute` (``execute(run_key)`` gives
+    what `physswarm.batch.executor.execute_key` does) and, if its runs need a file (the
+    program's text, part of their key), `takes_file`.
+    """
+
+    name: str
+    #: The world keys this substrate reads and no other part does (declared here alone).
+    keys: dict[str, Key] = field(default_factory=dict)
+    #: Cross-checks of its keys on a world's resolved params: one line naming the keys, or None.
+    problem: Callable[[dict], str | None] = _no_problem
+    #: Keys only this substrate has a meaning for: another substrate refuses a world that
+    #: sets one away from its default.
+    exclusive: tuple[str, ...] = ()
+    #: (key, value, behaviours): that key at that value turns on these behaviours (and the
+    #: controller's ``PROGRAM_COMPAT``), each unless the world sets it on its own.
+    preset: tuple[str, Any, dict] | None = None
+    build: Callable[..., Any] | None = None
+    execute: Callable[..., Any] | None = None
+    takes_file: bool = False
+    #: ``check_plan(file, [(world, overrides), ...])`` refuses, before anything runs, a batch
+    #: it cannot run (a `physswarm.scenario.world.WorldError` naming why).
+    check_plan: Callable[..., None] | None = None
+    #: ``checker(substrate)`` gives the invariant checker (``.check(step)``) of a built run.
+    checker: Callable[[Any], Any] | None = None
+    #: Can its runs be filmed (it gives snapshots with positions)?
+    films: bool = False
+    #: A rough cost per module and step, relative to the lattice's: only the order in which a
+    #: batch starts its runs follows from it, never a result.
+    cost: float = 1.0
+    #: Non-Python files its runs execute (a driver script), for the code in their key.
+    data_files: tuple[str, ...] = ()
+
+
+@lru_cache(maxsize=None)
+def substrate(name: str) -> Backend:
+    """The substrate backend `name` stands for (bundled, ``module:NAME`` or an entry point)."""
+    path = _path(name, BUNDLED_SUBSTRATES, SUBSTRATE_GROUP, "substrate", SubstrateError)
+    backend = _load(path, SubstrateError)
+    if not isinstance(backend, Backend):
+        raise SubstrateError(f"'{path}' is not a substrate (a physswarm.core.registry.Backend)")
+    if backend.name != name and name in BUNDLED_SUBSTRATES:
+        raise SubstrateError(f"'{path}' names itself '{backend.name}', not '{name}'")
+    return backend
+
+
+@lru_cache(maxsize=None)
+def known_substrates() -> tuple[str, ...]:
+    """The substrates a world may be run on without naming a module: bundled and entry points."""
+    return (*BUNDLED_SUBSTRATES, *sorted(ep.name for ep in entry_points(group=SUBSTRATE_GROUP)
+                                         if ep.name not in BUNDLED_SUBSTRATES))
+
+
+def simulated_substrates() -> tuple[str, ...]:
+    """The known substrates that physswarm steps itself (those with `Backend.build`)."""
+    return tuple(name for name in known_substrates() if substrate(name).build is not None)

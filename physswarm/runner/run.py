@@ -24,32 +24,27 @@ from physswarm.core import invariants, metrics, registry
 from physswarm.core.contract import CheckedController, Observer, Substrate
 from physswarm.core.files import write_atomic
 from physswarm.core.interrupt import Interrupted, signal_of, stop_signals_noted
-from physswarm.scenario.world import World
+from physswarm.scenario.world import World, WorldError, refused_keys
 
-SUBSTRATES = ("lattice", "physics")
-DEFAULT_SUBSTRATE = "physics"
+#: The substrates a single run can be made on, by name (for the command's choices).
+SUBSTRATES = tuple(sorted(registry.simulated_substrates()))
+DEFAULT_SUBSTRATE = registry.DEFAULT_SUBSTRATE
 
 
 def make_substrate(name: str, world: World, rng: np.random.Generator) -> Substrate:
     """Build the named substrate for `world`, driving the world's controller (checked
     against the contract at every call unless it is a bundled one)."""
+    backend = registry.substrate(name)
+    if backend.build is None:
+        raise registry.SubstrateError(f"substrate '{name}' runs only in a batch (physswarm sweep "
+                                      f"--substrate {name}), not as a single run")
+    if refused := refused_keys(world, name):
+        raise WorldError(f"world key '{refused[0]}' = {world.params[refused[0]]!r} has no "
+                         f"meaning on the {name} substrate (only another substrate reads it)")
     controller = registry.controller_class(world.controller)(world.params)
     if world.controller not in registry.BUNDLED:
         controller = CheckedController(controller, world.controller)
-    if name == "lattice":
-        from physswarm.substrates.lattice.substrate import LatticeSubstrate
-
-        return LatticeSubstrate(world, controller, rng)
-    if name == "physics":
-        from physswarm.substrates.physics.substrate import PhysicsSubstrate
-        from physswarm.scenario.world import WorldError, lattice_only_keys_set
-
-        if refused := lattice_only_keys_set(world):
-            raise WorldError(f"world key '{refused[0]}' = {world.params[refused[0]]!r} has no "
-                             f"meaning on the physics substrate (a lattice-only program behaviour)")
-
-        return PhysicsSubstrate(world, controller, rng)
-    raise ValueError(f"unknown substrate '{name}': choose one of {', '.join(SUBSTRATES)}")
+    return backend.build(world, controller, rng)
 
 
 @dataclass
@@ -87,7 +82,7 @@ def run(world: World, substrate: str = DEFAULT_SUBSTRATE, seed: int = 0, steps: 
         try:  # from here on, whatever happens, the observers are closed (videos finished)
             try:
                 sub = make_substrate(substrate, world, rng)
-                checker = invariants.checker(sub) if check else None
+                checker = registry.substrate(substrate).checker(sub) if check else None
                 if checker is not None:
                     checker.check(0)
                 snap = sub.snapshot(0)

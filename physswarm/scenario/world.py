@@ -1,8 +1,9 @@
 """World files: load a TOML scenario, validate every key once, hand out a typed `World`.
 
 A world is flat TOML (one key = one parameter), so that any key can be overridden from the
-command line with ``--set KEY=VALUE``. The simulator's keys are declared in `SIMULATOR_KEYS`,
-the controller's by the controller (its ``KEYS``); `schema` joins them and
+command line with ``--set KEY=VALUE``. Each key is declared by the part that reads it: the world's
+own here (`WORLD_KEYS`, `RUN_KEYS`), each substrate's in its registered `Backend`, the
+hardware's in `physswarm.hardware`, the controller's in its ``KEYS``; `schema` joins them and
 `physswarm worlds --keys` prints them.
 """
 
@@ -18,9 +19,8 @@ from typing import Any, Callable, Collection
 
 import numpy as np
 
-from physswarm.hardware import imperfect as hardware
 from physswarm.core import registry
-from physswarm.substrates.physics import stability
+from physswarm.hardware import imperfect as hardware
 from physswarm.core.geometry import SQRT3_2
 from physswarm.core.keys import Key, any_value, one_of
 
@@ -34,8 +34,9 @@ def _int_pair(lo: int, hi: int) -> Callable[[Any], bool]:
     return lambda v: len(v) == 2 and all(isinstance(a, int) and lo <= a <= hi for a in v)
 
 
-#: The keys the simulator reads (the controller's own keys are declared by the controller).
-SIMULATOR_KEYS: dict[str, Key] = {
+#: The keys of the world itself: the arena, the start, the light and the wall, which every
+#: substrate reads (each substrate declares its own keys, the hardware and the controller theirs).
+WORLD_KEYS: dict[str, Key] = {
     "description": Key(str, "", "any text", any_value, "what this world reproduces"),
     "controller": Key(str, registry.DEFAULT_CONTROLLER,
                       f"a bundled controller ({', '.join(registry.BUNDLED)}), module:Class, or "
@@ -63,76 +64,9 @@ SIMULATOR_KEYS: dict[str, Key] = {
     "wall_gap": Key(int, 5, "integer 1..height-1", lambda v: v >= 1, "opening, in cells (rows)"),
     "wall_gap_centre": Key(int, 50, "row inside the lattice (1-based)", any_value,
                            "middle row of the opening"),
-    # physics substrate (ignored by the lattice); lengths in module diameters, mass 1 per module
-    "module_radius": Key((int, float), 0.5, "0.3 <= value <= 0.5, >= 1 / (2 latch_distance)",
-                         lambda v: 0.3 <= v <= 0.5,
-                         "radius of a disk module (0.5: neighbours touch at one cell's spacing)"),
-    "damping": Key((int, float), 4.0, "0.01 <= value <= 50, top speed x dt < module_radius",
-                   lambda v: 0.01 <= v <= 50,
-                   "floor friction: linear velocity damping rate, per unit time"),
-    "thrust": Key((int, float), 16.0, "0 < value <= 100", lambda v: 0 < v <= 100,
-                  "largest thrust a module's motor exerts (module mass 1)"),
-    "dt": Key((int, float), 0.04, "0.001 <= value <= 0.1", lambda v: 0.001 <= v <= 0.1,
-              "length of one Pymunk substep"),
-    "substeps": Key(int, 60, "integer 1..2000, a multiple of move_rounds",
-                    lambda v: 1 <= v <= 2000, "Pymunk substeps per control step"),
-    "move_rounds": Key(int, 2, "integer 1..50 dividing substeps", lambda v: 1 <= v <= 50,
-                       "move rounds per control step (movers in a round are 2 faces apart)"),
-    "move_timeout": Key(int, 22, "integer 1..2000, below substeps / move_rounds",
-                        lambda v: 1 <= v <= 2000,
-                        "substeps a move may take to arrive; then it drives back until the round ends"),
-    # with one solver pass a bonded pair in contact (two constraints on one line) was found
-    # overlapping beyond the invariants' 5% at the end of a step (2 of 12 seeds of a small
-    # cluster, none with 2 passes or more): found by tests/test_properties.py
-    "solver_iterations": Key(int, 20, "integer 2..200", lambda v: 2 <= v <= 200,
-                             "Pymunk solver iterations per substep"),
-    "bond_stiffness": Key((int, float), 200.0,
-                          "0 < value <= 10000, 6 value dt^2 < 2 (1 + exp(-damping dt))",
-                          lambda v: 0 < v <= 10000,
-                          "spring constant of a magnetic bond (force per diameter of stretch)"),
-    "bond_damping": Key((int, float), 10.0, "0 <= value <= 1000", lambda v: 0 <= v <= 1000,
-                        "damping of a magnetic bond"),
-    "break_force": Key((int, float), 120.0, "0 < value <= 100000", lambda v: 0 < v <= 100000,
-                       "a bond whose spring load exceeds this force breaks"),
-    "latch_distance": Key((int, float), 1.3, "1 <= value <= 1.5", lambda v: 1 <= v <= 1.5,
-                          "active modules this close (centre distance, diameters) latch together"),
-    "touch_distance": Key((int, float), 1.05, "1 <= value <= latch_distance",
-                          lambda v: 1 <= v <= 1.5,
-                          "centre distance within which a module is seen on a face"),
-    # imperfect hardware (defaults: perfect); see physswarm.hardware.imperfect
-    **hardware.KEYS,
-    # lattice substrate: the published program's array-order and sweep-history behaviours
-    # (each alone, or all with compat = "program"); the physics substrate refuses them
-    "compat": Key(str, "none", "'none' or 'program'", one_of("none", "program"),
-                  "program: every behaviour of the published program below and in the "
-                  "controller's keys, each unless set on its own (lattice only)"),
-    "sweep_order": Key(str, "random", "'random' or 'program'", one_of("random", "program"),
-                       "modules act one at a time in a fresh random order, or in the program's "
-                       "raster sweep: by columns then rows, its four directions by step number "
-                       "mod 4 (also the exchange's first-reader order)"),
-    "revisit": Key(bool, False, "true or false", any_value,
-                   "a module that moves ahead of the sweep acts again when the sweep reaches "
-                   "its new cell, as in the program's in-place sweep"),
-    "revival": Key(str, "simultaneous", "'simultaneous' or 'sweep'",
-                   one_of("simultaneous", "sweep"),
-                   "dormant modules revive all at once, or in one in-place sweep in which a "
-                   "module revived earlier revives the next (program)"),
-    "revival_ignores_first": Key(bool, False, "true or false", any_value,
-                                 "module number 1 of the program (the first start cell by "
-                                 "columns) does not count as an active neighbour in revival"),
-    "potential_on": Key(str, "module", "'module' or 'cell'", one_of("module", "cell"),
-                        "a module's potential goes with it, or stays on the cell it was "
-                        "computed on (program): a mover reads, and falls dormant by, its new "
-                        "cell's value; cells empty at the exchange hold -0"),
-    "light_frame": Key(str, "plane", "'plane' or 'program'", one_of("plane", "program"),
-                       "light direction in the plane, or in cell-index coordinates with the "
-                       "program's face vectors (its west face half length on even rows, its "
-                       "east face on odd rows)"),
-    "goal_cells": Key(str, "hex", "'hex' or 'program'", one_of("hex", "program"),
-                      "the light is reached on the source's cell or any of the six around it "
-                      "(hex), or only on the 5 the program's goal test counts: the source's, "
-                      "east, west, and straight above and below in cell-index terms (program)"),
-    # run
+}
+#: The keys of the run itself.
+RUN_KEYS: dict[str, Key] = {
     # every step keeps its metrics row in memory (~1 KB): a million is a few hundred MB
     "steps": Key(int, 10000, "integer 1..1000000", lambda v: 1 <= v <= 1_000_000,
                  "control steps to run at most"),
@@ -140,29 +74,39 @@ SIMULATOR_KEYS: dict[str, Key] = {
 }
 
 
-#: The lattice behaviours `compat = "program"` turns on (the controller's are its
-#: ``PROGRAM_COMPAT``); none of them has a meaning on disks.
-PROGRAM_COMPAT = {"sweep_order": "program", "revisit": True, "revival": "sweep",
-                  "revival_ignores_first": True, "potential_on": "cell", "light_frame": "program",
-                  "goal_cells": "program"}
-LATTICE_ONLY = ("compat", *PROGRAM_COMPAT)
+def simulator_keys() -> dict[str, Key]:
+    """Every key but the controller's, in the order of ``params`` in every summary.json (part of
+    its bytes): the world's, the first bundled substrate's (disks), the hardware's, every other
+    substrate's, the run's."""
+    first, *others = (registry.substrate(name).keys for name in registry.known_substrates())
+    keys = {**WORLD_KEYS, **first, **hardware.KEYS}
+    for more in others:
+        keys.update(more)
+    return {**keys, **RUN_KEYS}
 
 
 def program_behaviours(controller: str) -> dict:
-    """Every behaviour `compat = "program"` turns on, with its program value: the lattice's
-    and `controller`'s own (its ``PROGRAM_COMPAT``)."""
-    return {**PROGRAM_COMPAT, **getattr(registry.controller_class(controller),
-                                        "PROGRAM_COMPAT", {})}
+    """Every behaviour a substrate's preset (the lattice's ``compat = "program"``) turns on, with
+    its value: the substrates' and `controller`'s own (its ``PROGRAM_COMPAT``)."""
+    behaviours = {}
+    for name in registry.known_substrates():
+        if (preset := registry.substrate(name).preset) is not None:
+            behaviours.update(preset[2])
+    return {**behaviours, **getattr(registry.controller_class(controller), "PROGRAM_COMPAT", {})}
 
 
-def lattice_only_keys_set(world: "World") -> list[str]:
-    """The lattice-only keys `world` sets away from their defaults (refused by the physics)."""
-    return [key for key in LATTICE_ONLY if world.params[key] != SIMULATOR_KEYS[key].default]
+def refused_keys(world: "World", substrate: str) -> list[str]:
+    """The keys `world` sets away from their defaults that only another substrate reads: a
+    world that sets one cannot run on `substrate`."""
+    keys = simulator_keys()
+    return [key for name in registry.known_substrates() if name != substrate
+            for key in registry.substrate(name).exclusive
+            if world.params[key] != keys[key].default]
 
 
 def schema(controller: str = registry.DEFAULT_CONTROLLER) -> dict[str, Key]:
     """Every key a world running `controller` may set: the simulator's and the controller's."""
-    return {**SIMULATOR_KEYS, **_controller_keys(controller)}
+    return {**simulator_keys(), **_controller_keys(controller)}
 
 
 @dataclass(frozen=True)
@@ -281,12 +225,17 @@ def _check_cell(params: dict, key: str) -> None:
                          f"must be [x, y] integers with 1 <= x <= {w}, 1 <= y <= {h}")
 
 
+def _presets() -> list[tuple]:
+    return [p for name in registry.known_substrates()
+            if (p := registry.substrate(name).preset) is not None]
+
+
 def _controller_keys(controller: str) -> dict[str, Key]:
     try:
         keys = registry.controller_class(controller).KEYS
     except registry.ControllerError as exc:
         raise WorldError(f"world key 'controller' = {controller!r}: {exc}") from None
-    clash = sorted(set(keys) & set(SIMULATOR_KEYS))
+    clash = sorted(set(keys) & set(simulator_keys()))
     if clash:
         raise WorldError(f"world key 'controller' = {controller!r}: it declares keys the "
                          f"simulator owns ({', '.join(clash)})")
@@ -304,8 +253,8 @@ def validate(raw: dict, name: str = "world", overridden: Collection[str] = ()) -
     controller = raw.get("controller", registry.DEFAULT_CONTROLLER)
     if not isinstance(controller, str):
         raise WorldError(f"world key 'controller' = {controller!r} has the wrong type: must be "
-                         f"string ({SIMULATOR_KEYS['controller'].allowed})")
-    keys = {**SIMULATOR_KEYS, **_controller_keys(controller)}
+                         f"string ({WORLD_KEYS['controller'].allowed})")
+    keys = schema(controller)
     others = {key: spec for other in registry.BUNDLED if other != controller
               for key, spec in _controller_keys(other).items() if key not in keys}
     for key in raw:
@@ -315,7 +264,7 @@ def validate(raw: dict, name: str = "world", overridden: Collection[str] = ()) -
         if key not in keys and key not in others:
             raise WorldError(f"unknown world key '{key}' (see 'physswarm worlds --keys')")
     params = {key: spec.default for key, spec in keys.items()}
-    if raw.get("compat") == "program":  # the preset: every behaviour not set on its own
+    if any(raw.get(p[0]) == p[1] for p in _presets()):  # every behaviour not set on its own
         preset = program_behaviours(controller)
         raw = {**{k: v for k, v in preset.items() if k in keys}, **raw}
     for key, value in raw.items():
@@ -343,23 +292,9 @@ def validate(raw: dict, name: str = "world", overridden: Collection[str] = ()) -
     if wall_keys and params["wall_gap"] >= h:
         raise WorldError(f"world key 'wall_gap' = {params['wall_gap']} is out of range: "
                          f"the opening must be narrower than the wall (1..{h - 1} rows)")
-    if params["substeps"] % params["move_rounds"]:
-        raise WorldError(f"world key 'move_rounds' = {params['move_rounds']} is out of range: "
-                         f"it must divide substeps = {params['substeps']}")
-    if params["move_timeout"] >= params["substeps"] // params["move_rounds"]:
-        raise WorldError(f"world key 'move_timeout' = {params['move_timeout']} is out of range: "
-                         f"must be below substeps / move_rounds = "
-                         f"{params['substeps'] // params['move_rounds']} (time to drive back)")
-    if params["touch_distance"] > params["latch_distance"]:
-        raise WorldError(f"world key 'touch_distance' = {params['touch_distance']} is out of range: "
-                         f"must be at most latch_distance = {params['latch_distance']}")
-    fresh_load = params["bond_stiffness"] * (params["latch_distance"] - 1) * 2 * params["module_radius"]
-    if params["break_force"] <= fresh_load:
-        raise WorldError(f"world key 'break_force' = {params['break_force']} is out of range: "
-                         f"must exceed the load of a bond latched at latch_distance "
-                         f"(bond_stiffness x stretch = {fresh_load:g})")
-    if (unstable := stability.problem(params)) is not None:
-        raise WorldError(unstable)
+    for substrate in registry.known_substrates():
+        if (problem := registry.substrate(substrate).problem(params)) is not None:
+            raise WorldError(problem)
     world = World(name, params)
     first, last = world.opening_rows
     if wall_keys and (first < 1 or last > h):

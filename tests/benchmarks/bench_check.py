@@ -13,6 +13,7 @@ import time
 
 import numpy as np
 
+from physswarm.core import registry
 from physswarm.core import invariants, metrics
 from physswarm.scenario import world as worlds
 from physswarm.runner.run import SUBSTRATES, make_substrate
@@ -23,7 +24,7 @@ def measure(world_name: str, substrate: str, steps: int, seed: int = 1) -> tuple
     world = worlds.load(world_name)
     rng = np.random.default_rng(seed)
     sub = make_substrate(substrate, world, rng)
-    checker = invariants.checker(sub)
+    checker = registry.substrate(sub.name).checker(sub)
     checker.check(0)  # compiles what the check compiles
     step_times, check_times = [], []
     for step in range(1, steps + 1):
