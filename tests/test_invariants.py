@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from physswarm.cli import main as cli
+from physswarm.cli.run import VIOLATION_STATUS
 from physswarm.core import invariants
 from physswarm.scenario import world as worlds
 from physswarm.controllers.turing import TuringController
@@ -147,7 +148,7 @@ def test_a_violation_stops_the_run_writes_what_was_done_and_exits_3(tmp_path, mo
     monkeypatch.setattr(PhysicsSubstrate, "step", breaks_at_the_fourth)
     out = tmp_path / "run"
     assert cli.main(["run", "light", "--steps", "50", "--check", "--quiet", "--out",
-                     str(out)]) == cli.VIOLATION_STATUS
+                     str(out)]) == VIOLATION_STATUS
     err = capsys.readouterr().err
     assert err.count("\n") == 1
     assert "invariant 'finite state' violated at step 4, module 9" in err

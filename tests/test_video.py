@@ -15,6 +15,7 @@ import pytest
 from conftest import read_video
 
 from physswarm.cli import main as cli
+from physswarm.cli.recording import video_path
 from physswarm.media import video
 from physswarm.scenario import world as worlds
 from physswarm.media.recording import DEFAULT_EVERY, Recording, snapshot_path
@@ -275,7 +276,7 @@ def test_unavailable_codec_is_an_error_before_the_run(tmp_path, monkeypatch, cap
     ("out/light.mp4", "out/light.mp4"), ("./light.mp4", "./light.mp4"),
 ])
 def test_video_path_rule(given, expected):
-    assert cli._video_path(given, Path("runs/agg")) == Path(expected)
+    assert video_path(given, Path("runs/agg")) == Path(expected)
 
 
 def test_run_with_video_and_snapshots(tmp_path, monkeypatch, capsys):

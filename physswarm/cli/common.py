@@ -1,0 +1,107 @@
+"""What the subcommands share: the one-line usage error, option checks, the run store and
+executor options, the world overrides, OS errors in one line."""
+
+from __future__ import annotations
+
+import argparse
+import errno
+from pathlib import Path
+
+from physswarm.core import registry
+from physswarm.scenario import world as worlds
+
+CONTROLLER_HELP = (f"the module program: {', '.join(registry.BUNDLED)}, module:Class, or a name "
+                   f"registered under the entry-point group '{registry.ENTRY_POINT_GROUP}' "
+                   f"(world key 'controller', default {registry.DEFAULT_CONTROLLER})")
+
+
+class UsageError(Exception):
+    """Bad command-line input: reported in one line, exit status 2."""
+
+
+class Parser(argparse.ArgumentParser):
+    """argparse with its errors in one line, like every other bad input here."""
+
+    def error(self, message: str):
+        self.exit(2, f"{self.prog}: error: {message}\n")
+
+
+# Option values are checked here rather than by argparse types where they can, so that a bad
+# one is reported in one line (UsageError) like every other bad input.
+
+def whole(option: str, minimum: int):
+    """An argparse type: a whole number >= minimum, else a one-line UsageError naming it."""
+    return lambda text: option_int(text, option, minimum)
+
+
+def option_int(text: str, option: str, minimum: int) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise UsageError(f"{option} '{text}' is not a whole number") from None
+    if value < minimum:
+        raise UsageError(f"{option} '{text}' must be >= {minimum}")
+    return value
+
+
+def option_size(text: str, option: str, even: bool) -> tuple[int, int]:
+    width, sep, height = text.lower().partition("x")
+    if not (sep and width.isdigit() and height.isdigit()):
+        raise UsageError(f"{option} '{text}' is not WIDTHxHEIGHT, e.g. 960x704")
+    size = int(width), int(height)
+    if not all(32 <= v <= 8192 for v in size) or (even and any(v % 2 for v in size)):
+        raise UsageError(f"{option} '{text}' must be {'even ' if even else ''}numbers 32..8192")
+    return size
+
+
+def overrides(args, with_steps: bool = False) -> list[str]:
+    """--set overrides, with --controller as the world key it stands for (and --steps, if
+    asked, so that it is checked and recorded like every key)."""
+    chosen = [] if args.controller is None else [f"controller={worlds.toml_value(args.controller)}"]
+    steps = [f"steps={args.steps}"] if with_steps and args.steps is not None else []
+    return [*args.overrides, *chosen, *steps]
+
+
+def add_executor_options(parser: argparse.ArgumentParser) -> None:
+    from physswarm.batch.store import DEFAULT_STORE
+
+    parser.add_argument("--store", type=Path, default=DEFAULT_STORE,
+                        help=f"run store: finished runs are kept and never run again "
+                             f"(default {DEFAULT_STORE})")
+    parser.add_argument("--workers", type=whole("--workers", 1),
+                        help="local worker processes (default: one per core; 1: this process)")
+    parser.add_argument("--scheduler", metavar="ADDRESS",
+                        help="run on a Dask distributed scheduler, e.g. tcp://host:8786 "
+                             "(pip install \"physswarm[cluster]\")")
+
+
+def executor(args):
+    """The run store and executor that --store, --workers and --scheduler ask for."""
+    from physswarm.batch.executor import Executor
+    from physswarm.batch.store import Store
+
+    if args.scheduler and args.workers:
+        raise UsageError("--workers and --scheduler: choose one (the cluster has its own workers)")
+    return Store(args.store), Executor(workers=args.workers, scheduler=args.scheduler)
+
+
+def out_folder(out: Path) -> None:
+    """Refuses an --out folder that exists as a file."""
+    if out.exists() and not out.is_dir():
+        raise UsageError(f"--out '{out}' exists and is not a folder")
+
+
+def csv_file(out: Path) -> None:
+    """Refuses an --out CSV file that is a folder."""
+    if out.is_dir():
+        raise UsageError(f"--out '{out}' is a folder: give a CSV file")
+
+
+def os_error_text(exc: OSError) -> str:
+    """An OSError in one line, naming its path(s)."""
+    if exc.errno == errno.EPIPE and exc.filename is None:
+        return "standard output: the reader closed the pipe"
+    if exc.filename is None:
+        return str(exc)
+    paths = f"'{exc.filename}'" + (f" -> '{exc.filename2}'" if exc.filename2 else "")
+    return f"{paths}: {exc.strerror or exc}"

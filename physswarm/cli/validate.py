@@ -1,0 +1,78 @@
+"""``physswarm validate`` and ``physswarm report``: the paper's claims run on both substrates,
+and the report rebuilt from a store."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from physswarm.cli.common import UsageError, add_executor_options, executor, out_folder, whole
+
+
+def add_parser(subparsers) -> None:
+    p_validate = subparsers.add_parser("validate", help="run the paper's claims on both "
+                                                        "substrates and write a report")
+    p_validate.add_argument("--quick", action="store_true",
+                            help="only the cheaper claims (quick = true), with fewer seeds")
+    p_validate.add_argument("--seeds", type=whole("--seeds", 1),
+                            help="seeds per sample for every claim (default: each claim's own)")
+    p_validate.add_argument("--substrate", default="lattice,physics", metavar="NAME[,NAME]",
+                            help="substrate(s) (default lattice,physics)")
+    p_validate.add_argument("--claims", type=Path, metavar="FILE",
+                            help="claims file, or a bundled one: paper (the default, "
+                                 "worlds/claims/paper.toml) or program (its behaviours one by "
+                                 "one, lattice only)")
+    p_validate.add_argument("--no-videos", action="store_true",
+                            help="no videos or panels in the report (the runs only)")
+    p_validate.add_argument("--out", type=Path, required=True, help="report folder")
+    add_executor_options(p_validate)
+    p_validate.set_defaults(handler=cmd_validate)
+
+    p_report = subparsers.add_parser("report", help="rebuild the validation report from a store")
+    p_report.add_argument("store", type=Path, metavar="STORE")
+    p_report.add_argument("--out", type=Path, required=True, help="report folder")
+    p_report.set_defaults(handler=cmd_report)
+
+
+def cmd_validate(args) -> int:
+    from physswarm.batch import sweep as batch
+    from physswarm.analysis import claims, validate
+
+    text, path = claims.read(args.claims)
+    substrates = tuple(batch.parse_substrates(args.substrate))
+    battery = validate.Battery(text, path, substrates, args.quick, args.seeds)
+    battery.check()  # a malformed claims file is an error before anything runs
+    store, runner = executor(args)
+    out_folder(args.out)
+    media = None
+    if not args.no_videos:
+        from physswarm.media.report import media_for
+
+        media = media_for(battery)
+    validate.run_battery(battery, store, runner, media=media)
+    return _write_report(store, args.out)
+
+
+def cmd_report(args) -> int:
+    from physswarm.batch.store import Store
+
+    if not (args.store / "runs").is_dir():
+        raise UsageError(f"'{args.store}' is not a run store (no runs/ folder)")
+    out_folder(args.out)
+    return _write_report(Store(args.store), args.out)
+
+
+def _write_report(store, out: Path) -> int:
+    from physswarm.media import report
+    from physswarm.analysis import validate
+
+    battery, record = validate.recorded_battery(store)
+    results = validate.evaluate(battery, store)
+    validate.write_tables(results, out)
+    page = report.build(results, battery, record, store, out)
+    width = max(len(r["id"]) for r in results)
+    for r in results:
+        verdicts = "  ".join(f"{s}: {e['verdict']['verdict']:12s}"
+                             for s, e in r["substrates"].items())
+        print(f"{r['id']:{width}s}  {verdicts}")
+    print(f"wrote {page}, {out / 'claims.csv'} and {out / 'claims.json'}")
+    return 0
