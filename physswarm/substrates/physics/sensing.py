@@ -179,6 +179,28 @@ def sense(positions: np.ndarray, angles: np.ndarray, active: np.ndarray, bonds, 
     `moving` modules do not latch until their move ends)."""
     n = len(positions)
     grid = Grid.build(positions, geo.exclusion)
+    near, close, seen_mask, contact_mask, latchable = _pairs(grid, active, bonds, geo, moving, n)
+    on_face = _faces_seen(close[contact_mask], positions, angles, n)  # module seen (any state)
+    is_active_nb = (on_face >= 0) & active[np.maximum(on_face, 0)]
+    neighbour = np.where(is_active_nb, on_face, -1)
+    dormant_there = (on_face >= 0) & ~is_active_nb
+    slots, pivot, flank, anchor, wall, crowded = _slots(grid, positions, angles, active,
+                                                        neighbour, geo)
+    blocked = dormant_there | wall | crowded  # all on empty faces
+    seen = close[seen_mask]
+    linked = see_each_other(neighbour, seen[:, 0] * n + seen[:, 1], n)  # seen is sorted
+    view = FaceView(rows=np.arange(n), neighbour=neighbour, blocked=blocked, wall=wall,
+                    linked=linked, light_dir=np.zeros((n, 2)), light=np.zeros(n, np.int8),
+                    scan_rank=_scan_rank(positions, geo))
+    return Sensed(view=view, slots=slots, seen=seen, latchable=latchable, near=near,
+                  pivot=pivot, flank=flank, anchor=anchor)
+
+
+def _pairs(grid: Grid, active: np.ndarray, bonds, geo: Geometry, moving: np.ndarray | None,
+           n: int):
+    """The pairs within the exclusion distance (`near`); those within latching distance,
+    sorted by pair (`close`), with which of them see each other (both active, touching or
+    bonded) and which are contacts (seen, or touching); and the pairs free to latch."""
     near, squared = grid.pairs_within(geo.exclusion)
     within = np.flatnonzero(squared <= geo.latch ** 2)
     within = within[np.argsort(near[within, 0] * n + near[within, 1])]
@@ -190,21 +212,26 @@ def sense(positions: np.ndarray, angles: np.ndarray, active: np.ndarray, bonds, 
     contact_mask = seen_mask | touching  # dormant modules are seen as obstacles when touching
     free = np.ones(n, bool) if moving is None else ~moving
     latchable = close[both_active & ~bonded & free[close[:, 0]] & free[close[:, 1]]]
+    return near, close, seen_mask, contact_mask, latchable
 
-    # Directed contacts, each placed on the observer's face that holds its bearing.
-    pairs = close[contact_mask]
+
+def _faces_seen(pairs: np.ndarray, positions: np.ndarray, angles: np.ndarray, n: int
+                ) -> np.ndarray:
+    """(n, 6) module seen on each face: the contacts `pairs` taken both ways, each placed on
+    the observer's face that holds its bearing."""
     obs = np.concatenate([pairs[:, 0], pairs[:, 1]])
     oth = np.concatenate([pairs[:, 1], pairs[:, 0]])
     rel = positions[oth] - positions[obs]
     bearing = np.arctan2(rel[:, 1], rel[:, 0]) - angles[obs]
-    on_face = place_on_faces(obs, oth, bearing, n)  # module seen on each face (any state)
+    return place_on_faces(obs, oth, bearing, n)
 
-    is_active_nb = (on_face >= 0) & active[np.maximum(on_face, 0)]
-    neighbour = np.where(is_active_nb, on_face, -1)
-    dormant_there = (on_face >= 0) & ~is_active_nb
+
+def _slots(grid: Grid, positions: np.ndarray, angles: np.ndarray, active: np.ndarray,
+           neighbour: np.ndarray, geo: Geometry):
+    """Each face's slot (an occupied face's slot is its neighbour's place), pivot, flanker
+    and anchor, and which empty faces have their slot in a wall or too crowded to fit."""
+    n = len(positions)
     occupied = neighbour >= 0
-
-    # Slots of the empty faces (an occupied face's slot is its neighbour's place).
     face_angle = angles[:, None] + np.arange(FACES)[None, :] * SECTOR
     face_dir = np.stack([np.cos(face_angle), np.sin(face_angle)], axis=-1)  # (n, 6, 2)
     slots = positions[:, None, :] + geo.contact * face_dir
@@ -233,19 +260,16 @@ def sense(positions: np.ndarray, angles: np.ndarray, active: np.ndarray, bonds, 
     wall[mod, fc] = walled(empty_slots, geo)
     crowded = np.zeros((n, FACES), dtype=bool)
     crowded[mod, fc] = ~fits
-    blocked = dormant_there | wall | crowded  # all on empty faces
+    return slots, pivot, flank, anchor, wall, crowded
 
-    seen = close[seen_mask]
-    linked = see_each_other(neighbour, seen[:, 0] * n + seen[:, 1], n)  # seen is sorted
-    # the lattice's scan order: rows bottom to top, left to right within a row
-    rank = np.empty(n, dtype=np.int64)
+
+def _scan_rank(positions: np.ndarray, geo: Geometry) -> np.ndarray:
+    """Each module's place in the lattice's scan order: rows bottom to top, left to right
+    within a row."""
+    rank = np.empty(len(positions), dtype=np.int64)
     row = np.round(positions[:, 1] / (geo.contact * np.sqrt(3) / 2))
-    rank[np.lexsort((positions[:, 0], row))] = np.arange(n)
-    view = FaceView(rows=np.arange(n), neighbour=neighbour, blocked=blocked, wall=wall,
-                    linked=linked, light_dir=np.zeros((n, 2)), light=np.zeros(n, np.int8),
-                    scan_rank=rank)
-    return Sensed(view=view, slots=slots, seen=seen, latchable=latchable, near=near,
-                  pivot=pivot, flank=flank, anchor=anchor)
+    rank[np.lexsort((positions[:, 0], row))] = np.arange(len(positions))
+    return rank
 
 
 def sense_light(source, positions: np.ndarray, angles: np.ndarray, rows: np.ndarray,
