@@ -145,89 +145,110 @@ def loads(text: str, path: str = "claims") -> list[Claim]:
     return claims
 
 
-def _claim(entry: dict, defaults: dict, index: int) -> Claim:
-    name = entry.get("id", f"#{index + 1}")
+class _Entry:
+    """One claim's table in the claims file, read key by key: the first problem found is a
+    ClaimError naming the claim and the key."""
 
-    def fail(key: str, problem: str):
-        raise ClaimError(f"claim '{name}', key '{key}': {problem}")
+    def __init__(self, entry: dict, defaults: dict, index: int):
+        self.entry, self.defaults = entry, defaults
+        self.name = entry.get("id", f"#{index + 1}")
 
-    for key in entry:
-        if key not in _CLAIM_KEYS:
-            fail(key, "unknown key")
-    for key in ("id", "source", "text", "world", "relation", "samples"):
-        if key not in entry:
-            fail(key, "missing")
-    relation = entry["relation"]
-    if relation not in RELATIONS:
-        fail("relation", f"{relation!r} is not one of {', '.join(RELATIONS)}")
-    samples = entry["samples"]
-    fewest, most = RELATIONS[relation]
-    if not isinstance(samples, list) or not all(isinstance(s, dict) for s in samples):
-        fail("samples", "must be a list of tables of world keys")
-    if not fewest <= len(samples) <= most:
-        fail("samples", f"relation '{relation}' compares {fewest}"
-                        f"{'' if fewest == most else f'..{most}'} samples, not {len(samples)}")
+    def fail(self, key: str, problem: str):
+        raise ClaimError(f"claim '{self.name}', key '{key}': {problem}")
 
-    def whole(key: str, minimum: int) -> int:
-        value = entry.get(key, defaults.get(key))
+    def whole(self, key: str, minimum: int) -> int:
+        value = self.entry.get(key, self.defaults.get(key))
         if not isinstance(value, int) or isinstance(value, bool) or value < minimum:
-            fail(key, f"must be a whole number >= {minimum}")
+            self.fail(key, f"must be a whole number >= {minimum}")
         return value
 
-    def number(key: str, needed: bool):
-        value = entry.get(key)
+    def number(self, key: str, needed: bool):
+        value = self.entry.get(key)
         if value is None:
             if needed:
-                fail(key, f"relation '{relation}' needs it")
+                self.fail(key, f"relation '{self.entry['relation']}' needs it")
             return None
         if not isinstance(value, (int, float)) or isinstance(value, bool):
-            fail(key, "must be a number")
+            self.fail(key, "must be a number")
         return float(value)
 
-    than = number("than", relation in ("above", "below", "rate_above"))
-    margin = number("margin", relation == "equivalent")
+
+def _claim(entry: dict, defaults: dict, index: int) -> Claim:
+    e = _Entry(entry, defaults, index)
+    relation, samples = _relation_and_samples(e)
+    than = e.number("than", relation in ("above", "below", "rate_above"))
+    margin = e.number("margin", relation == "equivalent")
     along = entry.get("along")
     if relation in ("increasing", "decreasing"):
         if not (isinstance(along, list) and len(along) == len(samples)
                 and all(isinstance(v, (int, float)) for v in along)):
-            fail("along", "must give one number per sample")
+            e.fail("along", "must give one number per sample")
     paper = entry.get("paper")
     if paper is not None and not (isinstance(paper, list) and len(paper) == len(samples)):
-        fail("paper", "must give one value per sample")
+        e.fail("paper", "must give one value per sample")
     base = entry.get("set", {})
     if not isinstance(base, dict):
-        fail("set", "must be a table of world keys")
-    steps = whole("steps", 1) if "steps" in entry or "steps" in defaults else None
-    built = []
-    for sample in samples:
-        keys = {k: v for k, v in {**base, **sample}.items() if k != "metric"}
-        metric = sample.get("metric", entry.get("metric"))
-        if not isinstance(metric, str):
-            fail("metric", "missing (give it for the claim or for each sample)")
-        check_metric(metric, fail)
-        try:
-            world = worlds.load(entry["world"],
-                                [f"{k}={worlds.toml_value(v)}" for k, v in keys.items()])
-        except worlds.WorldError as exc:
-            fail("samples" if sample else "world", str(exc))
-        label = ", ".join(f"{k} = {v}" for k, v in sample.items() if k != "metric") or \
-            (metric if "metric" in sample else entry["world"])
-        built.append(Sample(world, metric, label))
-    seeds, quick_seeds, min_seeds = whole("seeds", 1), whole("quick_seeds", 1), whole("min_seeds", 1)
+        e.fail("set", "must be a table of world keys")
+    steps = e.whole("steps", 1) if "steps" in entry or "steps" in defaults else None
+    built = [_sample(e, sample, base) for sample in samples]
+    seeds, quick_seeds, min_seeds = (e.whole(key, 1) for key in ("seeds", "quick_seeds",
+                                                                  "min_seeds"))
     panel = entry.get("panel")
     if panel is not None and not (isinstance(panel, int) and
                                   0 <= panel <= min(steps or s.world.steps for s in built)):
-        fail("panel", "must be a step the runs reach")
+        e.fail("panel", "must be a step the runs reach")
     series = entry.get("series")
     if series is not None and series not in COLUMNS:
-        fail("series", f"{series!r} is not a metrics column ({', '.join(COLUMNS[1:])})")
-    return Claim(id=name, source=str(entry["source"]), text=str(entry["text"]), relation=relation,
-                 samples=tuple(built), steps=steps, seeds=seeds, quick_seeds=quick_seeds,
-                 min_seeds=min_seeds, quick=bool(entry.get("quick", False)),
+        e.fail("series", f"{series!r} is not a metrics column ({', '.join(COLUMNS[1:])})")
+    return Claim(id=e.name, source=str(entry["source"]), text=str(entry["text"]),
+                 relation=relation, samples=tuple(built), steps=steps, seeds=seeds,
+                 quick_seeds=quick_seeds, min_seeds=min_seeds,
+                 quick=bool(entry.get("quick", False)),
                  paper=None if paper is None else tuple(paper),
                  along=None if along is None else tuple(float(v) for v in along),
                  than=than, margin=margin, world_name=entry["world"], panel=panel,
                  series=series)
+
+
+def _relation_and_samples(e: _Entry) -> tuple[str, list]:
+    """The claim's keys known and present, its relation, and its samples as many as the
+    relation compares."""
+    entry = e.entry
+    for key in entry:
+        if key not in _CLAIM_KEYS:
+            e.fail(key, "unknown key")
+    for key in ("id", "source", "text", "world", "relation", "samples"):
+        if key not in entry:
+            e.fail(key, "missing")
+    relation = entry["relation"]
+    if relation not in RELATIONS:
+        e.fail("relation", f"{relation!r} is not one of {', '.join(RELATIONS)}")
+    samples = entry["samples"]
+    fewest, most = RELATIONS[relation]
+    if not isinstance(samples, list) or not all(isinstance(s, dict) for s in samples):
+        e.fail("samples", "must be a list of tables of world keys")
+    if not fewest <= len(samples) <= most:
+        e.fail("samples", f"relation '{relation}' compares {fewest}"
+                          f"{'' if fewest == most else f'..{most}'} samples, not {len(samples)}")
+    return relation, samples
+
+
+def _sample(e: _Entry, sample: dict, base: dict) -> Sample:
+    """One sample: its world (the claim's, with the claim's and the sample's keys) and metric."""
+    entry = e.entry
+    keys = {k: v for k, v in {**base, **sample}.items() if k != "metric"}
+    metric = sample.get("metric", entry.get("metric"))
+    if not isinstance(metric, str):
+        e.fail("metric", "missing (give it for the claim or for each sample)")
+    check_metric(metric, e.fail)
+    try:
+        world = worlds.load(entry["world"],
+                            [f"{k}={worlds.toml_value(v)}" for k, v in keys.items()])
+    except worlds.WorldError as exc:
+        e.fail("samples" if sample else "world", str(exc))
+    label = ", ".join(f"{k} = {v}" for k, v in sample.items() if k != "metric") or \
+        (metric if "metric" in sample else entry["world"])
+    return Sample(world, metric, label)
 
 
 _SUMMARY_METRICS = {"steps_to_light", "steps_run", "shape_index_mean", "shape_raw_mean",
