@@ -188,7 +188,7 @@ def test_a_failed_module_never_moves_again(substrate, steps, bonds):
             assert all(sub.cell[m] == c for m, c in where.items())
         else:
             assert not sub.moves.moving[hw.failed].any()
-            assert not np.isin(sub._walkers, np.flatnonzero(hw.failed)).any()
+            assert np.isnan(sub.walk_target[hw.failed]).all()  # nor walks
             if bonds == "release":  # no bond holds a module that failed before this step
                 held = np.isin(sub.bonds.pairs, [m for m, s in since.items() if s < step])
                 assert not held.any()

@@ -35,6 +35,23 @@ def _placed(positions, world=None, active=None):
                             layout=(positions, active))
 
 
+def _command_move(sub, module, face):
+    """Start a move of `module` through `face` as if its controller chose it, if the face is a
+    candidate (empty, beside an occupied face) and the module is still; whether it started."""
+    view = sub.sensed.view
+    beside = view.occupied[module, [(face - 1) % FACES, (face + 1) % FACES]].any()
+    if not (view.empty[module, face] and beside) or sub.moves.moving[module]:
+        return False
+    sub.begin_moves(np.array([module]), np.array([face]))
+    return True
+
+
+def _advance(sub, substeps):
+    """`substeps` of physics with no new decisions, then the view sensed afresh."""
+    sub.substeps(substeps)
+    sub.sense_bodies()
+
+
 def _unit(angle):
     return np.array([np.cos(angle), np.sin(angle)])
 
@@ -65,7 +82,7 @@ def test_view_faces_follow_bearings_in_the_body_frame():
     assert view.linked[0].all() and not view.blocked[0].any()
     # turn the centre module's body: the same neighbours now sit one face lower
     sub.bonds.bodies[0].angle = np.pi / 3
-    sub.run_substeps(0)
+    sub.sense_bodies()
     np.testing.assert_array_equal(sub.view(np.arange(1)).neighbour[0], np.roll(np.arange(1, 7), -1))
 
 
@@ -98,8 +115,8 @@ def test_single_move_arrives_touches_its_pivot_and_latches(seed):
     slot = sub.sensed.slots[2, face].copy()
     pivot = view.neighbour[2, (face - 1) % 6]
     pivot = pivot if pivot >= 0 else view.neighbour[2, (face + 1) % 6]
-    assert sub.command_move(2, face)
-    sub.run_substeps(sub.params.move_timeout)
+    assert _command_move(sub, 2, face)
+    _advance(sub, sub.params.move_timeout)
     assert not sub.moves.moving[2] and sub.moves.completed == 1
     pos = sub.positions
     moved = np.linalg.norm(pos[2] - pos[pivot])
@@ -118,7 +135,7 @@ def test_no_move_into_an_occupied_or_walled_slot(seed):
     sub = _placed(filled)
     view = sub.view(np.arange(4))
     occupied_face = next(f for f in range(FACES) if view.neighbour[2, f] == 3)
-    assert not sub.command_move(2, occupied_face)
+    assert not _command_move(sub, 2, occupied_face)
     # a wall where the slot would be: the face is blocked, the module stays. The mover and its
     # pivot stand one behind the other along the wall, so that of the two candidate faces
     # beside the pivot one has its slot in the wall and the other in the open.
@@ -136,10 +153,10 @@ def test_no_move_into_an_occupied_or_walled_slot(seed):
     free = [f for f in candidates if not in_wall[f]]
     assert len(walled) == len(free) == 1
     assert all(view.blocked[1, f] == view.wall[1, f] == in_wall[f] for f in candidates)
-    assert not sub.command_move(1, walled[0])
-    sub.run_substeps(sub.params.move_timeout)
+    assert not _command_move(sub, 1, walled[0])
+    _advance(sub, sub.params.move_timeout)
     assert np.linalg.norm(sub.positions[1] - start) < 0.05
-    assert _placed(np.vstack([pivot, mover]), world=world).command_move(1, free[0])  # it could
+    assert _command_move(_placed(np.vstack([pivot, mover]), world=world), 1, free[0])  # it could
 
 
 @pytest.mark.parametrize("seed", SEEDS)
@@ -161,8 +178,8 @@ def test_flanked_move_squeezes_through_without_splitting_the_trio(seed, backed):
     slot = sub.sensed.slots[0, face].copy()
     np.testing.assert_allclose(slot, origin + _unit(turn), atol=1e-9)  # touches both flankers
     start = sub.positions.copy()
-    assert sub.command_move(0, face)
-    sub.run_substeps(sub.params.move_timeout)
+    assert _command_move(sub, 0, face)
+    _advance(sub, sub.params.move_timeout)
     across = _unit(turn - np.pi / 2)  # from flank_b's side to flank_a's
     assert abs((sub.positions - start).mean(axis=0) @ across) < 0.01
     assert not sub.moves.moving[0] and sub.moves.completed == 1 and sub.moves.abandoned == 0
@@ -268,7 +285,7 @@ def test_movers_start_two_faces_apart():
     rng = np.random.default_rng(5)
     sub = PhysicsSubstrate(world, _controller(world), rng)
     seen = []
-    begin = sub._begin
+    begin = sub.begin_moves
 
     def recording(movers, faces):
         pos = sub.positions
@@ -276,7 +293,7 @@ def test_movers_start_two_faces_apart():
         seen.append((pos[movers], pos[busy]))
         begin(movers, faces)
 
-    sub._begin = recording
+    sub.begin_moves = recording
     for _ in range(30):
         sub.step(rng)
     starts = sum(len(m) for m, _ in seen)
@@ -309,14 +326,14 @@ def test_a_revived_module_is_seen_as_active_by_the_next_round():
     for seed in range(4):
         sub = _placed([[10, 10], [11, 10], [12, 10]], active=[True, False, True])
         rounds = []
-        start_moves = sub._start_moves
+        decide = sub.controller.moves  # asked once a round, for the modules still waiting
 
-        def recording(waiting, noise, rng):
+        def recording(*args):
             rounds.append((sub.active.copy(), sub.sensed.view.neighbour.copy(),
                            sub.positions.copy()))
-            return start_moves(waiting, noise, rng)
+            return decide(*args)
 
-        sub._start_moves = recording
+        sub.controller.moves = recording
         sub.step(np.random.default_rng(seed))
         active, neighbour, pos = rounds[1]
         assert active.all()

@@ -78,10 +78,9 @@ def test_settling_makes_a_head_on_strike_at_the_end_of_a_step_shallow(sets):
                                    layout=(np.array([[10.0, 10.0], [14.0, 10.0]]),
                                            np.zeros(2, bool)))
             sub.walk_target[:] = [[15.0, 10.0], [9.0, 10.0]]  # through each other
-            sub._walkers = np.array([0, 1])
-            sub.run_substeps(walking)
-            sub._walkers = np.zeros(0, dtype=np.int64)
-            sub.run_substeps(substeps)
+            sub.substeps(walking, walkers=np.array([0, 1]))
+            sub.substeps(substeps)
+            sub.sense_bodies()
             depths.append(1 - np.linalg.norm(sub.positions[0] - sub.positions[1]))
         deepest[substeps] = max(depths)
     assert deepest[0] > invariants.TOLERANCE

@@ -37,12 +37,13 @@ from physswarm.substrates.physics.sensing import Geometry, Sensed, sense, sense_
 from physswarm.substrates.physics.space import Bodies, arena_bounds, build_space
 from physswarm.core.snapshot import Scene, Snapshot
 from physswarm.substrates.physics.stability import settle_substeps
-from physswarm.core.view import FACES
 from physswarm.scenario.world import World
 
 #: "Within two faces", in contact distances: on the hex packing exactly the 18 cells at hex
 #: distance 1 or 2 (centre distances 1, 1.73, 2; the next ring starts at 2.65).
 EXCLUSION = 2.5
+#: No modules (no walkers during a substep).
+NO_MODULES = np.zeros(0, dtype=np.int64)
 #: A module touching the light source's cell or its neighbours' (centre within ~1.05).
 REACH_RADIUS = 1.05
 
@@ -111,7 +112,6 @@ class PhysicsSubstrate:
         # that a free module it nudges on the way does not leave it out of touch
         self.walk_target = np.full((n, 2), np.nan)
         self.walk_pivot = np.full(n, -1, dtype=np.int64)  # -1: a step into the open
-        self._walkers = np.zeros(0, dtype=np.int64)  # modules with a walk goal
         self.moved = 0  # moves started this step
         self._completed_before = 0  # moves completed before this step
         self.settle = settle_substeps(world.params)  # substeps without thrust ending a step
@@ -121,9 +121,9 @@ class PhysicsSubstrate:
         self.scene = Scene(size=world.extent, walls=walls,
                            light=None if self.source is None else tuple(self.source),
                            reach_radius=REACH_RADIUS * contact, radius=prm.radius)
-        self._sense()
+        self.sense_bodies()
         self.bonds.add(self.sensed.latchable)
-        self._sense()
+        self.sense_bodies()
         hardware.fit(self, world.params, rng)
 
     @property
@@ -132,7 +132,8 @@ class PhysicsSubstrate:
 
     # --- sensing ------------------------------------------------------------------------------
 
-    def _sense(self) -> Sensed:
+    def sense_bodies(self) -> Sensed:
+        """Positions, velocities, angles and the face view, read afresh from the bodies."""
         self.positions, self.velocities, self.angles = self.bodies.state()
         self.sensed = sense(self.positions, self.angles, self.active, self.bonds, self.geo,
                             self.moves.moving)
@@ -157,19 +158,18 @@ class PhysicsSubstrate:
         """`move_rounds` rounds of moves; the planned dormant walk runs in the first, after
         which revival is checked."""
         prm = self.params
-        self._walkers = np.flatnonzero(~np.isnan(self.walk_target[:, 0]))
+        walkers = np.flatnonzero(~np.isnan(self.walk_target[:, 0]))
         waiting = self.active & ~self.moves.moving  # who still has this step's chance to move
         self.moved = 0
         per_round = prm.substeps // prm.move_rounds
         fresh = True  # the view was sensed from the bodies as they are now
         for round_ in range(prm.move_rounds):
             if not fresh:
-                self._sense()
+                self.sense_bodies()
             self.bonds.add(self.sensed.latchable)
             self.moved += self._start_moves(waiting, noise, rng)
             settle = self.settle if round_ == prm.move_rounds - 1 else 0
-            for _ in range(per_round - settle):
-                self._substep()
+            self.substeps(per_round - settle, walkers)
             # Every move ends with its round: a return still under way stops where it is, in
             # the last round `settle` substeps before its end, so that a control step ends
             # with no module driving into another and the contacts of its last impacts
@@ -177,9 +177,8 @@ class PhysicsSubstrate:
             ending = np.flatnonzero(self.moves.moving)
             self.moves.count_cut_short(ending)
             self._settle(ending, self.bodies.state()[0])
-            self._walkers = np.zeros(0, dtype=np.int64)
-            for _ in range(settle):
-                self._substep()
+            walkers = NO_MODULES
+            self.substeps(settle)
             fresh = False
             if round_ == 0 and dormant.size:
                 self._revive(dormant)  # senses afresh
@@ -189,7 +188,7 @@ class PhysicsSubstrate:
         """A module going dormant lets go of its bonds and stops its move."""
         self.bonds.release(sleepers)
         self.moves.stop(sleepers)
-        self._sense()
+        self.sense_bodies()
 
     def fail(self, modules: np.ndarray, release_bonds: bool) -> None:
         """A failed module stops its move and thrusts no more; it lets go of its bonds (an
@@ -197,7 +196,7 @@ class PhysicsSubstrate:
         if release_bonds:
             self.bonds.release(modules)
         self.moves.stop(modules)
-        self._sense()
+        self.sense_bodies()
 
     def walk_dormant(self, dormant: np.ndarray, rng: np.random.Generator) -> None:
         """Each dormant module's walk this step: the slot of the face its controller picks,
@@ -222,11 +221,11 @@ class PhysicsSubstrate:
         where the module went dormant, 5% on the lattice), and groups would hardly split.
         A revived module took no part in this step's exchange (potential 0: it stays put);
         the next round's decisions see it as active."""
-        self._sense()
+        self.sense_bodies()
         revived = dormant[self.controller.revives(self.view(dormant))]
         if revived.size:
             self.active[revived] = True
-            self._sense()
+            self.sense_bodies()
 
     def _start_moves(self, waiting: np.ndarray, noise: np.ndarray, rng: np.random.Generator
                      ) -> int:
@@ -252,11 +251,12 @@ class PhysicsSubstrate:
         waiting[decided] = False
         movers = decided[wants[decided] >= 0]
         if movers.size:
-            self._begin(movers, wants[movers])
+            self.begin_moves(movers, wants[movers])
         return int(movers.size)
 
-    def _begin(self, movers: np.ndarray, faces: np.ndarray) -> None:
-        """Turn chosen faces into moves: keep the pivot (and flanker) bonds, release the rest."""
+    def begin_moves(self, movers: np.ndarray, faces: np.ndarray) -> None:
+        """Start the moves of `movers` through the `faces` chosen (candidates: empty, beside an
+        occupied face): keep the pivot (and flanker) bonds, release the rest."""
         pivot, flank = self.sensed.pivot[movers, faces], self.sensed.flank[movers, faces]
         keep = np.stack([pivot, flank], axis=1)
         self.bonds.add(np.concatenate([np.stack([movers, pivot], 1),
@@ -266,29 +266,18 @@ class PhysicsSubstrate:
         self.moves.start(movers, anchor, flank, (flank >= 0) & (anchor == pivot),
                          self.sensed.slots[movers, faces], self.positions)
 
-    def command_move(self, module: int, face: int) -> bool:
-        """Start a move of `module` through `face` as if its controller chose it, if the face is
-        a candidate (empty, beside an occupied face); returns whether it started."""
-        view = self.sensed.view
-        beside = view.occupied[module, [(face - 1) % FACES, (face + 1) % FACES]].any()
-        if not (view.empty[module, face] and beside) or self.moves.moving[module]:
-            return False
-        self._begin(np.array([module]), np.array([face]))
-        return True
-
-    def run_substeps(self, count: int) -> None:
-        """Advance the physics by `count` substeps with no new decisions (tests, benchmarks)."""
+    def substeps(self, count: int, walkers: np.ndarray = NO_MODULES) -> None:
+        """Advance the physics by `count` substeps with no new decisions; `walkers` (dormant
+        modules) walk towards their `walk_target` meanwhile. The view is not sensed again."""
         for _ in range(count):
-            self._substep()
-        self._sense()
+            self._substep(walkers)
 
-    def _substep(self) -> None:
+    def _substep(self, walkers: np.ndarray) -> None:
         pos, vel = self.bodies.motion()
         arrived, movers, thrust = self.moves.advance(pos, vel)
         self._settle(arrived, pos)
         force = np.zeros_like(pos)
         force[movers] = thrust
-        walkers = self._walkers
         if walkers.size:
             pivot = self.walk_pivot[walkers]
             goal = self.walk_target[walkers] + np.where(pivot[:, None] >= 0, pos[pivot], 0.0)
