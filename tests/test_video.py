@@ -26,7 +26,7 @@ from physswarm.media.video import CodecError, VideoWriter, resolve_codec
 
 SIZE = (96, 64)
 RED, BLUE = (230, 20, 20), (20, 20, 230)
-needs_h264 = pytest.mark.skipif(video._ffmpeg_with_x264() is None,
+needs_h264 = pytest.mark.skipif(video.ffmpeg_with_x264() is None,
                                 reason="imageio-ffmpeg with libx264 not installed")
 
 
@@ -83,7 +83,7 @@ def test_h264_path_gives_an_h264_yuv420p_faststart_file(tmp_path):
     write_clip(path, "h264").close()
     _, props = read_video(path)
     assert props["fourcc"] in ("avc1", "h264")
-    probe = subprocess.run([video._ffmpeg_with_x264(), "-hide_banner", "-i", str(path)],
+    probe = subprocess.run([video.ffmpeg_with_x264(), "-hide_banner", "-i", str(path)],
                            capture_output=True, text=True).stderr
     stream = next(line for line in probe.splitlines() if "Video:" in line)
     assert "Video: h264" in stream and "yuv420p" in stream
@@ -160,7 +160,7 @@ def test_bad_frames_and_sizes_are_refused(tmp_path):
 def test_codec_resolution(monkeypatch, capsys):
     with pytest.raises(CodecError, match="unknown codec 'h265'"):
         resolve_codec("h265")
-    monkeypatch.setattr(video, "_ffmpeg_with_x264", lambda: None)
+    monkeypatch.setattr(video, "ffmpeg_with_x264", lambda: None)
     with pytest.raises(CodecError, match="imageio-ffmpeg"):
         resolve_codec("h264")
     assert resolve_codec("mp4v") == "mp4v" and capsys.readouterr().err == ""
@@ -264,7 +264,7 @@ def test_bad_video_options_are_one_line_and_write_nothing(tmp_path, monkeypatch,
 
 def test_unavailable_codec_is_an_error_before_the_run(tmp_path, monkeypatch, capsys):
     monkeypatch.chdir(tmp_path)
-    monkeypatch.setattr(video, "_ffmpeg_with_x264", lambda: None)
+    monkeypatch.setattr(video, "ffmpeg_with_x264", lambda: None)
     assert cli.main(["run", "aggregate", "--steps", "20", "--video", "v.mp4", "--codec", "h264"]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "h264" in err and "imageio-ffmpeg" in err

@@ -39,8 +39,10 @@ PIPE_FRAMES = 8
 
 
 @lru_cache(maxsize=None)
-def _ffmpeg_with_x264() -> str | None:
-    """Path of imageio-ffmpeg's ffmpeg if it can encode with libx264, else None."""
+def ffmpeg_with_x264() -> str | None:
+    """Path of imageio-ffmpeg's ffmpeg if it can encode with libx264, else None: whether H.264
+    can be written here, as `resolve_codec` and the H.264 writer ask it (and what a test
+    replaces to stand in for a machine without it)."""
     try:
         import imageio_ffmpeg
 
@@ -73,7 +75,7 @@ def resolve_codec(name: str = "auto") -> str:
     """
     if name not in CODECS:
         raise CodecError(f"unknown codec '{name}': choose one of {', '.join(CODECS)}")
-    if name in ("auto", "h264") and _ffmpeg_with_x264():
+    if name in ("auto", "h264") and ffmpeg_with_x264():
         return "h264"
     if name == "h264":
         raise CodecError(_NO_H264)
@@ -127,7 +129,7 @@ class VideoWriter:
             raise OSError(f"OpenCV could not open '{self._part}' for writing")
 
     def _open_ffmpeg(self) -> None:
-        exe = _ffmpeg_with_x264()
+        exe = ffmpeg_with_x264()
         if exe is None:
             raise CodecError(_NO_H264)
         width, height = self.size
