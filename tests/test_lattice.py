@@ -62,7 +62,7 @@ def test_module_shadows_and_wall_shadows():
 class SequentialLattice(LatticeSubstrate):
     """The rule as written: one module at a time, each deciding on the current configuration."""
 
-    def _act_in_random_order(self, modules, order, decide, revisit=None):
+    def act_in_order(self, modules, order, decide, revisit=None):
         moved = 0
         queue = [(turn, module) for turn, module in zip(order, modules)]
         heapq.heapify(queue)

@@ -174,7 +174,7 @@ def test_revisit_lets_a_module_that_moves_ahead_act_again():
         sub = substrate(R=0, start=[3, 5], width=10, height=10, light=False, wall=False,
                         sweep_order="program", revisit=revisit)
         sub.step_number = 4
-        moved = sub._act_in_random_order(
+        moved = sub.act_in_order(
             np.array([0]), sub._turns(np.array([0]), None), lambda rows: np.zeros(rows.size, int),
             (lambda movers: None) if revisit else None)
         assert sub.grid.col_row(sub.cell[0])[0] == final_col

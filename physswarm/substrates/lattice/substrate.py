@@ -304,8 +304,8 @@ class LatticeSubstrate:
             return
         ctl = self.controller
         picks = ctl.draw_uniform(rng, self.n_modules)
-        self._act_in_random_order(dormant, self._turns(dormant, rng),
-                                  lambda rows: ctl.dormant_steps(self.view(rows), picks[rows]))
+        self.act_in_order(dormant, self._turns(dormant, rng),
+                          lambda rows: ctl.dormant_steps(self.view(rows), picks[rows]))
 
     def move(self, noise: np.ndarray, dormant: np.ndarray, rng: np.random.Generator) -> None:
         """Revival, then the moves: on the lattice a walk is over before anyone revives."""
@@ -330,7 +330,7 @@ class LatticeSubstrate:
             def potential_of() -> np.ndarray:
                 return self.potential if on_cell is None else on_cell[self.cell]
 
-            self.moved = self._act_in_random_order(
+            self.moved = self.act_in_order(
                 active, self._turns(active, rng),
                 lambda rows: ctl.moves(self.view(rows), self.channel, potential_of(), noise[rows]),
                 None if draws is None else self._revisit(noise, draws))
@@ -341,7 +341,7 @@ class LatticeSubstrate:
                       noise: np.ndarray, draws: np.ndarray | None, rng: np.random.Generator
                       ) -> int:
         """The moves one module at a time in compiled code (`act_one_at_a_time`), by the
-        controller's compiled decision: the same moves as `_act_in_random_order`."""
+        controller's compiled decision: the same moves as `act_in_order`."""
         if draws is not None:
             order = self._sweep_cells[self.step_number % 4]
         else:
@@ -367,7 +367,7 @@ class LatticeSubstrate:
 
     @staticmethod
     def _revisit(noise: np.ndarray, draws: np.ndarray) -> Callable[[np.ndarray], None]:
-        """For `_act_in_random_order`: movers about to act again take their next draws."""
+        """For `act_in_order`: movers about to act again take their next draws."""
         visits = np.zeros(noise.shape[0], dtype=np.int64)
 
         def revisit(movers: np.ndarray) -> None:
@@ -414,9 +414,9 @@ class LatticeSubstrate:
     def fail(self, modules: np.ndarray, release_bonds: bool) -> None:
         """A failed module stays in its cell, an obstacle its neighbours see as blocked."""
 
-    def _act_in_random_order(self, modules: np.ndarray, order: np.ndarray,
-                             decide: Callable[[np.ndarray], np.ndarray],
-                             revisit: Callable[[np.ndarray], None] | None = None) -> int:
+    def act_in_order(self, modules: np.ndarray, order: np.ndarray,
+                     decide: Callable[[np.ndarray], np.ndarray],
+                     revisit: Callable[[np.ndarray], None] | None = None) -> int:
         """Let `modules` act one at a time, `modules[i]` at turn `order[i]`; returns how many moved.
 
         `order` holds distinct turns (a permutation, or sweep ranks). `decide(rows)` returns
@@ -425,7 +425,9 @@ class LatticeSubstrate:
         waiting modules within two cells all stay and are settled: its decision is then the one
         it would take at its own turn. Settled movers are more than two cells apart and move
         together; the others decide again, on the new configuration, in the next round.
-        With `revisit`, see `_act_with_revisits`.
+        With `revisit`, see `_act_with_revisits`. The one place the moves are carried out
+        outside the compiled loop: a subclass may replace it to act another way (the tests'
+        reference acts one module at a time, as the rule is written).
         """
         if revisit is not None:
             return self._act_with_revisits(modules, order, decide, revisit)
@@ -448,7 +450,7 @@ class LatticeSubstrate:
     def _act_with_revisits(self, modules: np.ndarray, order: np.ndarray,
                            decide: Callable[[np.ndarray], np.ndarray],
                            revisit: Callable[[np.ndarray], None]) -> int:
-        """`_act_in_random_order` where a module that moves to a cell later in the program's
+        """`act_in_order` where a module that moves to a cell later in the program's
         sweep acts again at that cell's turn (`revisit(movers)` told first): one module at a
         time. Rounds are not exact here: a module not yet settled may move, and move again,
         further than the two cells a round's settling looks around it."""
