@@ -101,3 +101,16 @@ def test_same_seed_same_bytes_in_two_processes(tmp_path):
                     "lattice", "--steps", "60", "--seed", "12", "--quiet", "--out", str(other)],
                    check=True, cwd=tmp_path)
     assert (other / "metrics.csv").read_bytes() != outputs[0][1]
+
+
+def test_the_help_loads_no_simulation_or_analysis():
+    """Each subcommand module imports what its run needs inside its cmd function, so that
+    `physswarm --help` (and a bad option) is quick."""
+    probe = ("import sys; from physswarm.cli.main import build_parser; build_parser(); "
+             "print(' '.join(sys.modules))")
+    loaded = set(subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True,
+                                check=True).stdout.split())
+    heavy = {"pymunk", "numba", "matplotlib", "physswarm.analysis", "physswarm.batch.sweep",
+             "physswarm.batch.executor", "physswarm.substrates.physics.substrate",
+             "physswarm.substrates.lattice.substrate"}
+    assert not heavy & loaded
