@@ -115,8 +115,6 @@ class PhysicsSubstrate:
         self.moved = 0  # moves started this step
         self._completed_before = 0  # moves completed before this step
         self.settle = settle_substeps(world.params)  # substeps without thrust ending a step
-        self.measure_overlap = False  # set True to track the deepest overlap at any substep
-        self.peak_overlap = 0.0
         self.source = world.cell_centre(*world.light_source) if world.light else None
         self.scene = Scene(size=world.extent, walls=walls,
                            light=None if self.source is None else tuple(self.source),
@@ -285,8 +283,6 @@ class PhysicsSubstrate:
         self.bonds.break_overloaded(pos)
         self.bodies.set_forces(self.hardware.actuate(force))
         self.space.step(self.params.dt)
-        if self.measure_overlap:
-            self.peak_overlap = max(self.peak_overlap, self._overlap(self.bodies.state()[0]))
 
     def _settle(self, modules: np.ndarray, pos: np.ndarray) -> None:
         """End the moves of `modules` and latch them to every active, still module within
