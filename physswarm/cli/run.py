@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import argparse
 import signal
 import sys
 from pathlib import Path
@@ -17,10 +18,25 @@ from physswarm.scenario import world as worlds
 VIOLATION_STATUS = 3
 
 
+def _substrate(name: str) -> str:
+    """A substrate a single run can be made on: a bundled one's name, or a plug-in's
+    (``module:NAME``, an entry point)."""
+    if name in SUBSTRATES:
+        return name
+    try:
+        if ":" in name and registry.substrate(name).build is not None:
+            return name
+    except registry.SubstrateError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+    raise argparse.ArgumentTypeError(f"invalid choice: {name!r} (choose from "
+                                     f"{', '.join(map(repr, SUBSTRATES))}, or module:NAME)")
+
+
 def add_parser(subparsers) -> None:
     p_run = subparsers.add_parser("run", help="run a world and write summary.json and metrics.csv")
     p_run.add_argument("world", help="bundled world name (see 'physswarm worlds') or a .toml path")
-    p_run.add_argument("--substrate", choices=SUBSTRATES, default=DEFAULT_SUBSTRATE)
+    p_run.add_argument("--substrate", type=_substrate, default=DEFAULT_SUBSTRATE,
+                       metavar="{" + ",".join(SUBSTRATES) + "}")
     p_run.add_argument("--controller", metavar="NAME", help=CONTROLLER_HELP)
     p_run.add_argument("--seed", type=whole("--seed", 0), default=0)
     p_run.add_argument("--steps", type=whole("--steps", 1),
