@@ -11,10 +11,7 @@ PACKAGES = ("physswarm", "controllers")
 MAX_LINES = 60
 
 #: "path::qualified name" of the functions that may stay longer for now, each with why.
-ALLOWED = {
-    "physswarm/runner/run.py::run",  # being split with the substrate registry
-    "physswarm/scenario/world.py::validate",  # being split with the substrate registry
-}
+ALLOWED: set[str] = set()
 
 
 def function_lengths() -> dict[str, int]:

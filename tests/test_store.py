@@ -362,3 +362,18 @@ def test_a_dask_worker_with_other_libraries_is_refused():
 
     with pytest.raises(stores.StoreError, match="worker tcp://b has pymunk 6.0.0"):
         executors._same_libraries(Cluster())
+
+
+def test_store_prune_on_the_command_line(tmp_path, capsys):
+    from physswarm.cli.main import main
+
+    store = Store(tmp_path / "store")
+    keys = _keys(seeds=(0,), substrates=("lattice",), steps=5)
+    execute(keys, store, Executor(workers=1), progress=False)
+    d = json.loads((store.folder(keys[0]) / "key.json").read_text())
+    (store.folder(keys[0]) / "key.json").write_text(json.dumps({**d, "code": "0" * 16}))
+    assert main(["store", "prune", "--store", str(tmp_path / "store"), "--dry-run"]) == 0
+    assert "would remove 1 runs" in capsys.readouterr().out and store.folder(keys[0]).is_dir()
+    assert main(["store", "prune", "--store", str(tmp_path / "store")]) == 0
+    assert "removed 1 runs" in capsys.readouterr().out and not store.folder(keys[0]).exists()
+    assert main(["store", "prune", "--store", str(tmp_path / "nothing")]) == 2

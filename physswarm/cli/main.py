@@ -23,6 +23,7 @@
     physswarm program PROGRAM.js WORLD [--seeds 1-5] [--grid KEY=V1,...] [--set KEY=VALUE ...]
                         --out FILE.csv
     physswarm twin [PROGRAM.js] [--ablation] [--rows FILE] [--seeds 0-9] --out DIR
+    physswarm store prune [--store DIR] [--dry-run]
 
 Bad input exits with status 2 and one line naming the offending key or value, before anything
 is written; so does a file that cannot be read or written, naming its path. A run stopped by a
@@ -39,13 +40,14 @@ import os
 import signal
 import sys
 
-from physswarm.cli import media, program, regress, robustness, run, sweep, validate, worlds
+from physswarm.cli import (media, program, regress, robustness, run, store, sweep, validate,
+                           worlds)
 from physswarm.cli.common import Parser, UsageError, os_error_text
 from physswarm.core.interrupt import exit_status, signal_of, stop_on_signals
 
 #: The subcommand modules, in the order the help lists them; each adds its parser(s), whose
 #: defaults name the function that carries the subcommand out (``handler``).
-SUBCOMMANDS = (run, media, sweep, robustness, validate, regress, program, worlds)
+SUBCOMMANDS = (run, media, sweep, robustness, validate, regress, program, worlds, store)
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -83,23 +83,13 @@ def run(world: World, substrate: str = DEFAULT_SUBSTRATE, seed: int = 0, steps: 
             try:
                 sub = make_substrate(substrate, world, rng)
                 checker = registry.substrate(substrate).checker(sub) if check else None
-                if checker is not None:
-                    checker.check(0)
-                snap = sub.snapshot(0)
-                rows.append(metrics.row(snap, sub.scene))
-                for obs in observers:
-                    obs.on_step(snap, sub.scene)
+                snap = _record(sub, 0, rows, observers, checker)
                 bar = _progress_bar(steps, world.name, substrate, progress)
                 for step in range(1, steps + 1):
                     if stop.signum is not None:
                         break
                     sub.step(rng)
-                    if checker is not None:
-                        checker.check(step)
-                    snap = sub.snapshot(step)
-                    rows.append(metrics.row(snap, sub.scene, rows[-1]))
-                    for obs in observers:
-                        obs.on_step(snap, sub.scene)
+                    snap = _record(sub, step, rows, observers, checker)
                     if bar is not None:
                         bar.update(1)
                         if step % 50 == 0:
@@ -119,23 +109,42 @@ def run(world: World, substrate: str = DEFAULT_SUBSTRATE, seed: int = 0, steps: 
             for obs in observers:
                 obs.close()
             if not unfinished:
-                interrupted = isinstance(ended, KeyboardInterrupt)
-                summary = {
-                    "world": world.name,
-                    "substrate": substrate,
-                    "seed": seed,
-                    "params": {**world.params, "steps": steps, "stop_at_light": stop_at_light},
-                    "modules_initial": rows[0]["active"],
-                    **metrics.summary(rows),
-                    **metrics.final(snap),
-                    "interrupted": interrupted,
-                    "signal": signal.Signals(signal_of(ended)).name if interrupted else None,
-                    "violation": str(ended) if isinstance(ended, invariants.Violation) else None,
-                }
+                summary = _summary(world, substrate, seed, steps, stop_at_light, rows, snap, ended)
                 result = RunResult(summary, rows, time.perf_counter() - started)
                 if out is not None:
                     write_outputs(Path(out), summary, rows)
     return result
+
+
+def _record(sub: Substrate, step: int, rows: list[dict], observers, checker):
+    """After control step `step` (0: the start): check the invariants, append its metrics row,
+    show its snapshot to the observers; the snapshot."""
+    if checker is not None:
+        checker.check(step)
+    snap = sub.snapshot(step)
+    rows.append(metrics.row(snap, sub.scene, rows[-1] if rows else None))
+    for obs in observers:
+        obs.on_step(snap, sub.scene)
+    return snap
+
+
+def _summary(world: World, substrate: str, seed: int, steps: int, stop_at_light: bool,
+             rows: list[dict], snap, ended: BaseException | None) -> dict:
+    """summary.json of a run that recorded `rows` and ended with `snap`; `ended` is what
+    stopped it early (a stop signal, a violated invariant), None if nothing did."""
+    interrupted = isinstance(ended, KeyboardInterrupt)
+    return {
+        "world": world.name,
+        "substrate": substrate,
+        "seed": seed,
+        "params": {**world.params, "steps": steps, "stop_at_light": stop_at_light},
+        "modules_initial": rows[0]["active"],
+        **metrics.summary(rows),
+        **metrics.final(snap),
+        "interrupted": interrupted,
+        "signal": signal.Signals(signal_of(ended)).name if interrupted else None,
+        "violation": str(ended) if isinstance(ended, invariants.Violation) else None,
+    }
 
 
 def _progress_bar(total: int, world: str, substrate: str, enabled: bool):
