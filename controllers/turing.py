@@ -21,6 +21,7 @@ import numba
 import numpy as np
 
 from physswarm.core.contract import MessageChannel
+from physswarm.core.geometry import NEXT_FACE
 from physswarm.core.keys import Key, one_of
 from physswarm.core.view import FACE_DIRECTIONS, FACES, LIGHT_LIT, LIGHT_SHADOWED, FaceView
 
@@ -29,9 +30,8 @@ from physswarm.core.view import FACE_DIRECTIONS, FACES, LIGHT_LIT, LIGHT_SHADOWE
 DIRECTION_WEIGHT = np.array([0.0, 0.866, -0.866, -1.0, -0.866, 0.866])
 #: WEIGHT_TABLE[d, k]: weight of face k for a move through face d.
 WEIGHT_TABLE = DIRECTION_WEIGHT[(np.arange(FACES)[None, :] - np.arange(FACES)[:, None]) % FACES]
-#: Column orders that put face k-1 (PREVIOUS) or face k+1 (NEXT) in column k.
+#: The column order that puts face k-1 in column k (`NEXT_FACE` is the one for face k+1).
 PREVIOUS = (np.arange(FACES) - 1) % FACES
-NEXT = (np.arange(FACES) + 1) % FACES
 #: By (d - f) mod 6: is face d the brightest face f or one beside it?
 _ON_OR_BESIDE = np.array([True, True, False, False, False, True])
 
@@ -268,7 +268,7 @@ def guard_rule(occ: np.ndarray, empty: np.ndarray, linked: np.ndarray, guard: st
     then the only allowed target. Neighbours on adjacent faces count as one run only if they
     touch each other (`linked`: faces k and k+1), which on the lattice they always do.
     """
-    left, right = occ[:, PREVIOUS], occ[:, NEXT]
+    left, right = occ[:, PREVIOUS], occ[:, NEXT_FACE]
     candidates = empty & (left | right)
     n_occ = occ.sum(axis=1)
     joined_to_previous = linked[:, PREVIOUS]  # faces k-1 and k touch
@@ -290,7 +290,7 @@ def _guard_table(guard: str) -> np.ndarray:
     code = np.arange(1 << 18)
     bits = (code[:, None] >> np.arange(18)) & 1 == 1
     occ, empty, linked = bits[:, 0:6], bits[:, 6:12], bits[:, 12:18]
-    return face_bits(guard_rule(occ, empty & ~occ, linked & occ & occ[:, NEXT], guard))
+    return face_bits(guard_rule(occ, empty & ~occ, linked & occ & occ[:, NEXT_FACE], guard))
 
 
 def allowed_targets(view: FaceView, guard: str = "every") -> np.ndarray:
@@ -432,7 +432,7 @@ def choose_target(view: FaceView, noise: np.ndarray, params: TuringParams) -> np
     candidate rule."""
     if params.guard == "program_scan":
         rule = program_guard(view.occupied, noise[:, SCAN_COLUMNS["guard_start"]].astype(np.intp))
-        candidates = face_bits(view.empty & (view.occupied[:, PREVIOUS] | view.occupied[:, NEXT]))
+        candidates = face_bits(view.empty & (view.occupied[:, PREVIOUS] | view.occupied[:, NEXT_FACE]))
         gap = (1 << np.maximum(rule, 0)) & face_bits(view.empty)
         allowed = np.where(rule == ANY_CANDIDATE, candidates, np.where(rule >= 0, gap, 0))
         forced = rule >= 0

@@ -15,6 +15,7 @@ from physswarm.cli import main as cli
 from physswarm.hardware import imperfect as hardware
 from physswarm.scenario import world as worlds
 from physswarm.core.contract import control_step
+from physswarm.core.geometry import hex_centre
 from physswarm.hardware.imperfect import Hardware, HardwareParams, LossyChannel
 from physswarm.core.invariants import checker
 from physswarm.runner.run import make_substrate
@@ -204,7 +205,7 @@ def test_noise_keeps_disks_physical_and_out_of_the_wall():
                                       "failure_rate=0"])
     x0, x1 = world.wall_rects()[0, [0, 2]]
     centre = np.array([x1 + 0.5, 20.0])
-    cells = [(i + 0.5 * (j % 2), j * np.sqrt(3) / 2) for j in range(-2, 3) for i in range(0, 4)]
+    cells = [hex_centre(i, j) for j in range(-2, 3) for i in range(0, 4)]
     positions = centre + np.array(cells)
     rng = np.random.default_rng(10)
     from physswarm.substrates.physics.substrate import PhysicsSubstrate

@@ -23,6 +23,7 @@ import pytest
 from physswarm.analysis import regress
 from physswarm.analysis import suite as suites
 from physswarm.core.contract import ControllerError
+from physswarm.core.geometry import NEXT_FACE
 from physswarm.controllers import turing
 from physswarm.controllers.turing import TuringController
 from physswarm.cli.main import main
@@ -52,7 +53,7 @@ class NoGuard(TuringController):
 
     def moves(self, view, channel, potential_of, noise):
         occ = view.occupied
-        candidates = view.empty & (occ[:, turing.PREVIOUS] | occ[:, turing.NEXT])
+        candidates = view.empty & (occ[:, turing.PREVIOUS] | occ[:, NEXT_FACE])
         own = potential_of[view.rows]
         target = turing.choose_face(turing.face_bits(candidates), noise[:, 0])
         heard_potential, heard = channel.read(view, potential_of)

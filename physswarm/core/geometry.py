@@ -11,8 +11,18 @@ from functools import cached_property
 
 import numpy as np
 
+from physswarm.core.view import FACES
+
 #: Row spacing of the hex lattice in cell widths: rows are sqrt(3)/2 apart.
 SQRT3_2 = np.sqrt(3.0) / 2.0
+#: Face k + 1 of each face k: the column order that puts a face's next face in its column.
+NEXT_FACE = (np.arange(FACES) + 1) % FACES
+
+
+def hex_centre(col, row):
+    """(x, y) in the plane of the 0-based cell (col, row), no wrap: odd rows half a cell right,
+    rows sqrt(3)/2 apart. Every cell centre is this one formula, so all agree to the bit."""
+    return col + 0.5 * (row % 2), row * SQRT3_2
 
 
 # (dcol, drow) of faces 0..5 for even rows and for odd rows.
@@ -38,9 +48,8 @@ class HexGrid:
         return cell % self.width, cell // self.width
 
     def centres(self, cell) -> np.ndarray:
-        """(..., 2) plane coordinates of cells (no wrap): x = col + row%2 / 2, y = row*sqrt(3)/2."""
-        col, row = self.col_row(cell)
-        return np.stack([col + 0.5 * (row % 2), row * SQRT3_2], axis=-1).astype(float)
+        """(..., 2) plane coordinates of cells (`hex_centre`)."""
+        return np.stack(hex_centre(*self.col_row(cell)), axis=-1).astype(float)
 
     @cached_property
     def neighbours(self) -> np.ndarray:

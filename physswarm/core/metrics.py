@@ -14,6 +14,7 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 from scipy.stats import rankdata
 
+from physswarm.core.geometry import hex_centre
 from physswarm.core.snapshot import Scene, Snapshot
 
 #: Groups of at most this many modules count as "small" (stray fragments).
@@ -36,7 +37,7 @@ def compact_cells(n: int) -> np.ndarray:
     packing of n modules (ties broken by angle, reproducibly)."""
     radius = int(np.ceil(np.sqrt(n / 2.5))) + 3  # hex ball of this radius holds > n cells
     j, i = np.mgrid[-radius : radius + 1, -radius : radius + 1]
-    centres = np.stack([i + 0.5 * (j % 2), j * np.sqrt(3.0) / 2.0], axis=-1).reshape(-1, 2)
+    centres = np.stack(hex_centre(i, j), axis=-1).reshape(-1, 2)
     dist = np.round(np.linalg.norm(centres, axis=1), 9)
     angle = np.arctan2(centres[:, 1], centres[:, 0])
     return centres[np.lexsort((angle, dist))[:n]]

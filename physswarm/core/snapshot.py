@@ -2,7 +2,7 @@
 
 Metrics, rendering and video read only these two, so they serve every substrate unchanged.
 World coordinates are in module diameters, x to the right, y up (lattice cell (x, y), 1-based,
-sits at ``((x-1) + 0.5*((y-1) % 2), (y-1)*sqrt(3)/2)``).
+sits at ``physswarm.core.geometry.hex_centre(x-1, y-1)``).
 """
 
 from __future__ import annotations

@@ -34,11 +34,11 @@ from dataclasses import dataclass, fields, replace
 import numpy as np
 
 from physswarm.core.contract import MessageChannel, deliver
+from physswarm.core.geometry import NEXT_FACE
 from physswarm.core.keys import Key, one_of
-from physswarm.core.view import FACES, LIGHT_LIT, LIGHT_NONE, LIGHT_SHADOWED, FaceView
+from physswarm.core.view import LIGHT_LIT, LIGHT_NONE, LIGHT_SHADOWED, FaceView
 
 _number = (int, float)
-_NEXT_FACE = (np.arange(FACES) + 1) % FACES
 
 
 def _probability(default: float, help: str) -> Key:
@@ -193,7 +193,7 @@ def sense(view: FaceView, p: HardwareParams, rng: np.random.Generator) -> FaceVi
         swapped = np.where(light == LIGHT_LIT, LIGHT_SHADOWED, LIGHT_LIT)
         light = np.where(flip & (light != LIGHT_NONE), swapped, light).astype(view.light.dtype)
     return replace(view, neighbour=neighbour, blocked=blocked,
-                   linked=view.linked & occupied & occupied[:, _NEXT_FACE],
+                   linked=view.linked & occupied & occupied[:, NEXT_FACE],
                    light_dir=light_dir, light=light)
 
 

@@ -21,7 +21,7 @@ import numpy as np
 from physswarm.hardware import imperfect as hardware
 from physswarm.core import registry
 from physswarm.substrates.physics import stability
-from physswarm.core.geometry import SQRT3_2
+from physswarm.core.geometry import SQRT3_2, hex_centre
 from physswarm.core.keys import Key, any_value, one_of
 
 
@@ -192,7 +192,7 @@ class World:
     @staticmethod
     def cell_centre(x: int, y: int) -> np.ndarray:
         """Plane coordinates of lattice cell (x, y), 1-based."""
-        return np.array([(x - 1) + 0.5 * ((y - 1) % 2), (y - 1) * SQRT3_2])
+        return np.array(hex_centre(x - 1, y - 1))
 
     def wall_rects(self) -> np.ndarray:
         """(k, 4) the wall as rectangles (x0, y0, x1, y1): wall_x columns thick, the opening

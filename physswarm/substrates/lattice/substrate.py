@@ -22,13 +22,12 @@ import numpy as np
 from physswarm.hardware import imperfect as hardware
 from physswarm.core import light
 from physswarm.core.contract import MessageChannel, PerfectChannel, control_step
-from physswarm.core.geometry import HexGrid
+from physswarm.core.geometry import NEXT_FACE, HexGrid
 from physswarm.scenario.layout import start_cells
 from physswarm.core.snapshot import Scene, Snapshot
 from physswarm.core.view import LIGHT_LIT, LIGHT_NONE, LIGHT_SHADOWED, FaceView
 from physswarm.scenario.world import World
 
-_NEXT_FACE = (np.arange(6) + 1) % 6
 #: A module this close to the light source's centre is on its cell or one of the six around it.
 REACH_RADIUS = 1.0 + 1e-6
 #: Sets of move draws a step holds for modules visited again in the program's sweep.
@@ -241,7 +240,7 @@ class LatticeSubstrate:
             neighbour=np.where(active_there, there, -1),
             blocked=wall | ((there >= 0) & ~active_there),
             wall=wall,
-            linked=active_there & active_there[:, _NEXT_FACE],
+            linked=active_there & active_there[:, NEXT_FACE],
             light_dir=self.light_dir[rows],
             light=self.light_code[rows],
             scan_rank=self._sweep_rank()[self.cell[rows]] if self.program_sweep else self.cell[rows],
