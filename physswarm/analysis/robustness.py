@@ -26,6 +26,7 @@ from physswarm.hardware import imperfect as hardware
 from physswarm.scenario import world as worlds
 from physswarm.batch.executor import Executor, execute
 from physswarm.core.files import replacing, write_atomic
+from physswarm.core.metrics import mean_of
 from physswarm.batch.store import RunKey, Store
 
 #: Levels swept when none are given, from perfect to clearly broken on the light case.
@@ -182,19 +183,14 @@ def _row(imperfection: str, level, world: str, substrate: str, runs: list[dict])
         "seeds": len(runs), "light": int(light), "reached": len(reached) if light else "",
         "fraction_reached": len(reached) / len(runs) if light else "",
         "median_steps_to_light": float(np.median(reached)) if reached else "",
-        "shape_index_mean": _mean(runs, "shape_index_mean"),
-        "groups_final_mean": _mean(runs, "groups_final"),
-        "large_groups_final_mean": _mean(runs, "large_groups_final"),
+        "shape_index_mean": mean_of(runs, "shape_index_mean", ""),
+        "groups_final_mean": mean_of(runs, "groups_final", ""),
+        "large_groups_final_mean": mean_of(runs, "large_groups_final", ""),
         "one_group_fraction": sum(r["groups_final"] == 1 for r in runs) / len(runs),
         "modules_initial": runs[0]["modules_initial"],
-        "active_final_mean": _mean(runs, "active_final"),
-        "failed_final_mean": _mean(runs, "failed_final"),
+        "active_final_mean": mean_of(runs, "active_final", ""),
+        "failed_final_mean": mean_of(runs, "failed_final", ""),
     }
-
-
-def _mean(runs: list[dict], field: str):
-    values = [r[field] for r in runs if r[field] is not None]
-    return float(np.mean(values)) if values else ""
 
 
 def draw(rows: list[dict], imperfection: str, out: Path) -> Path:

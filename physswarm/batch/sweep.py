@@ -15,6 +15,7 @@ from __future__ import annotations
 import csv
 import io
 import itertools
+from math import nan
 from pathlib import Path
 
 import numpy as np
@@ -22,6 +23,7 @@ import numpy as np
 from physswarm.scenario import world as worlds
 from physswarm.batch.executor import Executor, execute
 from physswarm.core.files import write_atomic
+from physswarm.core.metrics import mean_of
 from physswarm.runner.run import SUBSTRATES
 from physswarm.batch.store import RunKey, Store
 
@@ -140,16 +142,12 @@ def table(rows: list[dict], keys: list[str]) -> str:
             lines.append(
                 f"{label:24s} {substrate:9s} {len(reached):>2d}/{len(runs):<3d} "
                 f"{'-' if median is None else f'{median:.0f}':>12s} "
-                f"{_mean(runs, 'shape_index_mean'):6.3f} {_mean(runs, 'moves_per_step'):10.1f} "
-                f"{_mean(runs, 'moves_started_per_step'):8.1f} "
-                f"{_mean(runs, 'large_groups_final'):8.1f}")
+                f"{mean_of(runs, 'shape_index_mean', nan):6.3f} "
+                f"{mean_of(runs, 'moves_per_step', nan):10.1f} "
+                f"{mean_of(runs, 'moves_started_per_step', nan):8.1f} "
+                f"{mean_of(runs, 'large_groups_final', nan):8.1f}")
         lattice, physics = medians.get((point, "lattice")), medians.get((point, "physics"))
         if lattice and physics:
             lines.append(f"{label:24s} physics / lattice median steps to the light: "
                          f"{physics / lattice:.2f}")
     return "\n".join(lines)
-
-
-def _mean(runs: list[dict], field: str) -> float:
-    values = [r[field] for r in runs if r[field] is not None]
-    return float(np.mean(values)) if values else float("nan")

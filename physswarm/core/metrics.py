@@ -7,7 +7,9 @@ tightly as possible on the hex lattice (the N cells nearest a cell centre).
 
 from __future__ import annotations
 
+import csv
 from functools import lru_cache
+from pathlib import Path
 
 import numpy as np
 from scipy.sparse import coo_matrix
@@ -23,6 +25,36 @@ SMALL_GROUP = 3
 COLUMNS = ("step", "active", "dormant", "failed", "groups", "small_groups", "potential_region",
            "shape_index", "shape_raw", "light_reached", "moves", "moves_started",
            "steps_since_move")
+
+
+def read_metrics(path: Path) -> list[dict]:
+    """The rows of a metrics.csv file (ours has `COLUMNS`, the program's its own) as dicts of
+    numbers, whole numbers as ints; ValueError naming the file and line where it is not a table
+    of numbers (a file cut short, say)."""
+    try:
+        with open(path, newline="") as fh:
+            reader = csv.reader(fh)
+            header = next(reader, None)
+            lines = [(reader.line_num, line) for line in reader]
+    except (UnicodeDecodeError, csv.Error) as exc:
+        raise ValueError(f"'{path}' is not a metrics table: {exc}") from None
+    rows = []
+    for number, line in lines:
+        try:
+            if len(line) != len(header):
+                raise ValueError
+            rows.append({k: _number(v) for k, v in zip(header, line)})
+        except ValueError:
+            raise ValueError(f"'{path}' line {number} is not a row of {len(header)} numbers "
+                             "(cut short?)") from None
+    return rows
+
+
+def _number(text: str) -> int | float:
+    try:
+        return int(text)
+    except ValueError:
+        return float(text)
 
 
 def mean_distance(points: np.ndarray) -> float:
@@ -157,14 +189,17 @@ def summary(rows: list[dict]) -> dict:
         "small_groups_final": last["small_groups"],
         "large_groups_final": last["groups"] - last["small_groups"],
         "steps_to_light": steps_to_light,
-        "shape_index_mean": _mean(upto, "shape_index"),
-        "shape_raw_mean": _mean(upto, "shape_raw"),
-        "moves_per_step": _mean(upto, "moves"),
-        "moves_started_per_step": _mean(upto, "moves_started"),
+        "shape_index_mean": mean_of(upto, "shape_index"),
+        "shape_raw_mean": mean_of(upto, "shape_raw"),
+        "moves_per_step": mean_of(upto, "moves"),
+        "moves_started_per_step": mean_of(upto, "moves_started"),
         "steps_since_move_final": last["steps_since_move"],
         "longest_stall": max(r["steps_since_move"] for r in rows),
     }
 
 
-def _mean(rows: list[dict], column: str) -> float | None:
-    return float(np.mean([r[column] for r in rows])) if rows else None
+def mean_of(rows: list[dict], field: str, empty=None):
+    """Mean of `field` over the rows where it is not None, as a float; `empty` (what the
+    caller shows for no value) when there is none."""
+    values = [r[field] for r in rows if r[field] is not None]
+    return float(np.mean(values)) if values else empty
