@@ -24,10 +24,9 @@ def test_run_writes_summary_and_metrics(tmp_path, capsys):
     assert SUMMARY_KEYS <= summary.keys()
     assert summary["params"]["p"] == 4.0 and summary["steps_run"] == 30
     assert summary["steps_to_light"] is None and summary["modules_initial"] == 89
-    with open(out / "metrics.csv") as fh:
-        rows = list(csv.DictReader(fh))
+    rows = metrics.read_metrics(out / "metrics.csv")
     assert tuple(rows[0]) == metrics.COLUMNS
-    assert [int(r["step"]) for r in rows] == list(range(31))
+    assert [r["step"] for r in rows] == list(range(31))
     assert "light not reached" in capsys.readouterr().out
 
 

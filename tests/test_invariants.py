@@ -3,7 +3,6 @@ purpose, named with its step and module; a run stopped by a violation writes wha
 
 from __future__ import annotations
 
-import csv
 import json
 
 import numpy as np
@@ -11,6 +10,7 @@ import pytest
 
 from physswarm.cli import main as cli
 from physswarm.core import invariants
+from physswarm.core.metrics import read_metrics
 from physswarm.scenario import world as worlds
 from physswarm.controllers.turing import TuringController
 from physswarm.runner.run import make_substrate, run
@@ -153,5 +153,4 @@ def test_a_violation_stops_the_run_writes_what_was_done_and_exits_3(tmp_path, mo
     assert "invariant 'finite state' violated at step 4, module 9" in err
     summary = json.loads((out / "summary.json").read_text())
     assert summary["steps_run"] == 3 and summary["violation"].startswith("invariant 'finite")
-    with open(out / "metrics.csv") as fh:
-        assert [int(r["step"]) for r in csv.DictReader(fh)] == [0, 1, 2, 3]
+    assert [r["step"] for r in read_metrics(out / "metrics.csv")] == [0, 1, 2, 3]

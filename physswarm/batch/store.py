@@ -10,10 +10,8 @@ else writes results. An interrupted run is never stored.
 
 from __future__ import annotations
 
-import csv
 import hashlib
 import inspect
-import io
 import json
 import os
 import shutil
@@ -24,6 +22,7 @@ from pathlib import Path
 
 import physswarm
 from physswarm.core import registry
+from physswarm.core.metrics import read_metrics
 from physswarm.scenario.world import World
 
 DEFAULT_STORE = Path("runs") / "store"
@@ -175,7 +174,7 @@ class Store:
         folder = self.folder(key)
         try:
             summary = json.loads((folder / "summary.json").read_text())
-            rows = read_metrics((folder / "metrics.csv").read_text())
+            rows = read_metrics(folder / "metrics.csv")
         except (OSError, ValueError) as exc:
             raise StoreError(f"run '{folder}' in the store cannot be read: {exc}") from None
         return StoredRun(key, summary, rows)
@@ -195,12 +194,3 @@ class Store:
             found.append(RunKey(d["world"], json.dumps(d["params"], sort_keys=True),
                                 d["substrate"], d["seed"], d["code"], d.get("program")))
         return found
-
-
-def read_metrics(text: str) -> list[dict]:
-    """metrics.csv rows as dicts of numbers (booleans as 0/1 ints)."""
-    rows = []
-    for row in csv.DictReader(io.StringIO(text)):
-        rows.append({k: (float(v) if any(c in v for c in ".eEn") else int(v))
-                     for k, v in row.items()})
-    return rows

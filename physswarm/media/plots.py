@@ -7,12 +7,12 @@ no global backend switch). Runs are told apart by the world keys in which they d
 
 from __future__ import annotations
 
-import csv
 import json
 from pathlib import Path
 
 import numpy as np
 
+from physswarm.core.metrics import read_metrics as read_rows
 from physswarm.core.files import replacing
 
 #: Default plot size in pixels (drawn at 100 dpi).
@@ -21,28 +21,14 @@ DPI = 100
 
 
 def read_metrics(run_dir: Path) -> dict[str, np.ndarray]:
-    """The columns of RUN_DIR/metrics.csv as arrays; ValueError naming the file and line
-    where it is not a table of numbers (a file cut short, say)."""
+    """The columns of RUN_DIR/metrics.csv as arrays of floats; ValueError naming the file (and
+    the line) where it is not a table of numbers or has no rows."""
     path = Path(run_dir) / "metrics.csv"
-    try:
-        with open(path, newline="") as fh:
-            reader = csv.reader(fh)
-            header = next(reader, None)
-            rows = [(reader.line_num, row) for row in reader]
-    except (UnicodeDecodeError, csv.Error) as exc:
-        raise ValueError(f"'{path}' is not a metrics table: {exc}") from None
-    if not header or not rows:
+    rows = read_rows(path)
+    if not rows:
         raise ValueError(f"'{path}' has no rows")
-    values = []
-    for line, row in rows:
-        try:
-            if len(row) != len(header):
-                raise ValueError
-            values.append([float(v) for v in row])
-        except ValueError:
-            raise ValueError(f"'{path}' line {line} is not a row of {len(header)} numbers "
-                             "(cut short?)") from None
-    return dict(zip(header, np.array(values).T))
+    header = list(rows[0])
+    return dict(zip(header, np.array([[float(r[c]) for c in header] for r in rows]).T))
 
 
 def read_summary(run_dir: Path) -> dict | None:
