@@ -11,10 +11,10 @@ from __future__ import annotations
 
 import tomllib
 from dataclasses import dataclass
-from importlib import resources
 from pathlib import Path
 
 from physswarm.scenario import world as worlds
+from physswarm.core.bundled import bundled
 from physswarm.core.metrics import COLUMNS
 from physswarm.batch.store import RunKey, Store
 
@@ -36,16 +36,6 @@ _DEFAULT_KEYS = {"seeds", "quick_seeds", "min_seeds", "steps"}
 
 class ClaimError(ValueError):
     """A claims file that cannot be used (one line naming the claim and the key)."""
-
-
-#: The claims files shipped with physswarm, by name: the paper's, and the published program's
-#: behaviours one by one (lattice only).
-BUNDLED_CLAIMS = ("paper", "program")
-
-
-def bundled_claims(name: str = "paper") -> Path:
-    """A claims file shipped with physswarm."""
-    return Path(str(resources.files("physswarm.worlds") / "claims" / f"{name}.toml"))
 
 
 @dataclass(frozen=True)
@@ -110,8 +100,8 @@ def metric_value(run, metric: str) -> float:
 
 def read(path: Path | str | None = None) -> tuple[str, str]:
     """(text, path) of a claims file or a bundled one by name (default: the paper's)."""
-    path = bundled_claims(str(path or "paper")) if path is None or str(path) in BUNDLED_CLAIMS \
-        else Path(path)
+    shipped = bundled("claims")  # the paper's, and the program's behaviours one by one
+    path = shipped[str(path or "paper")] if path is None or str(path) in shipped else Path(path)
     try:
         return path.read_text(), str(path)
     except (OSError, UnicodeDecodeError) as exc:

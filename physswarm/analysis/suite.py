@@ -12,10 +12,10 @@ from __future__ import annotations
 
 import tomllib
 from dataclasses import dataclass
-from importlib import resources
 from pathlib import Path
 from typing import Callable, NoReturn
 
+from physswarm.core.bundled import bundled
 from physswarm.scenario import world as worlds
 from physswarm.analysis.claims import DERIVED, check_metric
 from physswarm.runner.run import SUBSTRATES
@@ -85,7 +85,7 @@ class Suite:
 def read(name_or_path: str) -> tuple[str, str, str]:
     """(name, path, text) of a bundled suite (``quick``, ``full``) or a suite file."""
     if name_or_path in BUNDLED_SUITES:
-        path = Path(str(resources.files("physswarm.worlds") / "regress" / f"{name_or_path}.toml"))
+        path = bundled("regress")[name_or_path]
         shown = f"worlds/regress/{name_or_path}.toml"  # the same on every machine
     else:
         path, shown = Path(name_or_path), name_or_path

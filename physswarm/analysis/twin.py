@@ -22,13 +22,13 @@ import csv
 import io
 import tomllib
 from dataclasses import dataclass
-from importlib import resources
 from pathlib import Path
 
 import numpy as np
 
 from physswarm.batch import sweep as batch
 from physswarm.core import registry
+from physswarm.core.bundled import bundled
 from physswarm.analysis import claims as claimlib
 from physswarm.scenario import world as worlds
 from physswarm.batch.executor import Executor, execute
@@ -62,8 +62,7 @@ def load(path: Path | None = None) -> Rows:
     """The rows of a rows file (default: the bundled one), every row's world checked; a
     malformed entry is a one-line `WorldError` naming the row and the key."""
     if path is None:
-        path, shown = Path(str(resources.files("physswarm.worlds") / "twin" / "rows.toml")), \
-            "worlds/twin/rows.toml"
+        path, shown = bundled("twin")["rows"], "worlds/twin/rows.toml"
     else:
         shown = str(path)
     try:

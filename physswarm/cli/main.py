@@ -41,6 +41,7 @@ import sys
 from pathlib import Path
 
 from physswarm.core import registry
+from physswarm.core.bundled import bundled
 from physswarm.scenario import world as worlds
 from physswarm.core.interrupt import (exit_status, signal_number, signal_of, signals_deferred,
                                  stop_on_signals)
@@ -458,7 +459,7 @@ def cmd_worlds(args) -> int:
         for key, spec in worlds.schema(args.controller).items():
             print(f"{key:20s} default {spec.default!r:12s} {spec.allowed}: {spec.help}")
         return 0
-    for name, path in sorted(worlds.bundled_worlds().items()):
+    for name, path in sorted(bundled("worlds").items()):
         print(f"{name:12s} {worlds.describe(path)}")
     return 0
 

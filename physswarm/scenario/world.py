@@ -12,7 +12,6 @@ import json
 import math
 import tomllib
 from dataclasses import dataclass
-from importlib import resources
 from pathlib import Path
 from typing import Any, Callable, Collection
 
@@ -21,6 +20,7 @@ import numpy as np
 from physswarm.hardware import imperfect as hardware
 from physswarm.core import registry
 from physswarm.substrates.physics import stability
+from physswarm.core.bundled import bundled
 from physswarm.core.geometry import SQRT3_2, hex_centre
 from physswarm.core.keys import Key, any_value, one_of
 
@@ -210,12 +210,6 @@ class World:
                          [middle - half, gap_mid + gap_half, middle + half, height]])
 
 
-def bundled_worlds() -> dict[str, Path]:
-    """Name -> path of the worlds shipped with physswarm."""
-    folder = resources.files("physswarm.worlds")
-    return {Path(str(p)).stem: Path(str(p)) for p in folder.iterdir() if str(p).endswith(".toml")}
-
-
 def describe(path: Path) -> str:
     """The first line of the world's description ("" if it has none)."""
     with open(path, "rb") as fh:
@@ -230,7 +224,7 @@ def resolve_path(name_or_path: str) -> Path:
         if not path.is_file():
             raise WorldError(f"world file '{name_or_path}' does not exist")
         return path
-    worlds = bundled_worlds()
+    worlds = bundled("worlds")
     if name_or_path not in worlds:
         raise WorldError(f"unknown world '{name_or_path}': bundled worlds are {', '.join(sorted(worlds))}"
                          " (or give a path to a .toml file)")
