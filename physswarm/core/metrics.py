@@ -34,7 +34,7 @@ def read_metrics(path: Path) -> list[dict]:
     try:
         with open(path, newline="") as fh:
             reader = csv.reader(fh)
-            header = next(reader, None)
+            header = next(reader, [])
             lines = [(reader.line_num, line) for line in reader]
     except (UnicodeDecodeError, csv.Error) as exc:
         raise ValueError(f"'{path}' is not a metrics table: {exc}") from None
