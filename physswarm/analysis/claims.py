@@ -1,19 +1,20 @@
 """The claim battery: the paper's claims as data, the runs each needs, and the values it reads.
 
 A claims file (``worlds/claims/paper.toml`` is the paper's; its header documents the format)
-holds one ``[[claim]]`` per claim. Loading checks every entry and key once; a malformed entry
-is a one-line `ClaimError` naming the claim and the key. A claim's samples become run keys
-(`Claim.keys`), which the executor runs and the store keeps, so claims that need the same run
-(the standard light case serves Fig. 7 and Tables 1-3) share it.
+holds one ``[[claim]]`` per claim. Loading checks every entry and key once (with
+`physswarm.core.specfile`); a malformed entry is a one-line `ClaimError` naming the file, the
+claim and the key. A claim's samples become run keys (`Claim.keys`), which the executor runs
+and the store keeps, so claims that need the same run (the standard light case serves Fig. 7
+and Tables 1-3) share it.
 """
 
 from __future__ import annotations
 
-import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
 from physswarm.scenario import world as worlds
+from physswarm.core import specfile
 from physswarm.core.bundled import bundled
 from physswarm.core.metrics import COLUMNS
 from physswarm.batch.store import RunKey, Store
@@ -28,14 +29,23 @@ DERIVED = {
     "reached_as_one_group": lambda s: s["steps_to_light"] is not None and s["large_groups_final"] == 1,
     "splits": lambda s: s["large_groups_final"] >= 2,
 }
-_CLAIM_KEYS = {"id", "source", "text", "world", "set", "steps", "metric", "relation", "samples",
-               "paper", "along", "than", "margin", "quick", "seeds", "quick_seeds", "min_seeds",
-               "panel", "series"}
-_DEFAULT_KEYS = {"seeds", "quick_seeds", "min_seeds", "steps"}
+_DEFAULT_FIELDS = {key: specfile.whole(1) for key in ("seeds", "quick_seeds", "min_seeds", "steps")}
+_CLAIM_FIELDS = {
+    **_DEFAULT_FIELDS,
+    **{key: specfile.string(required=True) for key in ("id", "source", "text", "world",
+                                                        "relation")},
+    "samples": specfile.Field((list,), "a list of tables of world keys", required=True,
+                              check=lambda v: all(isinstance(s, dict) for s in v)),
+    "set": specfile.world_keys(), "metric": specfile.string(), "series": specfile.string(),
+    "paper": specfile.Field((list,), "a list of one value per sample"),
+    "along": specfile.Field((list,), "a list of one number per sample"),
+    "than": specfile.number(), "margin": specfile.number(), "quick": specfile.flag(),
+    "panel": specfile.Field((int,), "a step the runs reach", check=lambda v: v >= 0),
+}
 
 
 class ClaimError(ValueError):
-    """A claims file that cannot be used (one line naming the claim and the key)."""
+    """A claims file that cannot be used (one line naming the file, the claim and the key)."""
 
 
 @dataclass(frozen=True)
@@ -102,11 +112,7 @@ def read(path: Path | str | None = None) -> tuple[str, str]:
     """(text, path) of a claims file or a bundled one by name (default: the paper's)."""
     shipped = bundled("claims")  # the paper's, and the program's behaviours one by one
     path = shipped[str(path or "paper")] if path is None or str(path) in shipped else Path(path)
-    try:
-        return path.read_text(), str(path)
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ClaimError(f"claims file '{path}' cannot be read: "
-                         f"{getattr(exc, 'strerror', None) or exc}") from None
+    return _spec(str(path)).read(path), str(path)
 
 
 def load(path: Path | str | None = None) -> list[Claim]:
@@ -116,78 +122,62 @@ def load(path: Path | str | None = None) -> list[Claim]:
 
 def loads(text: str, path: str = "claims") -> list[Claim]:
     """The claims of a claims file's text, every entry checked."""
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise ClaimError(f"claims file '{path}' is not valid TOML: {exc}") from None
-    defaults = data.get("defaults", {})
-    for key in defaults:
-        if key not in _DEFAULT_KEYS:
-            raise ClaimError(f"claims file '{path}': unknown key '{key}' in [defaults]")
-    entries = data.get("claim")
-    if not isinstance(entries, list) or not entries:
-        raise ClaimError(f"claims file '{path}' has no [[claim]] entries")
-    claims = [_claim(entry, defaults, i) for i, entry in enumerate(entries)]
+    spec = _spec(path)
+    defaults, entries = spec.parse(text, _DEFAULT_FIELDS, "claim")
+    claims = [_claim(spec, entry, defaults, i) for i, entry in enumerate(entries)]
     ids = [c.id for c in claims]
     twice = sorted({i for i in ids if ids.count(i) > 1})
     if twice:
-        raise ClaimError(f"claim '{twice[0]}': the id is used twice")
+        spec.fail(f"claim '{twice[0]}'", None, "the id is used twice")
     return claims
 
 
-def _claim(entry: dict, defaults: dict, index: int) -> Claim:
-    name = entry.get("id", f"#{index + 1}")
+def _spec(path: str) -> specfile.SpecFile:
+    return specfile.SpecFile("claims", path, ClaimError)
+
+
+def _claim(spec: specfile.SpecFile, entry, defaults: dict, index: int) -> Claim:
+    name = specfile.entry_name(entry, "id", index)
+    where = f"claim '{name}'"
 
     def fail(key: str, problem: str):
-        raise ClaimError(f"claim '{name}', key '{key}': {problem}")
+        spec.fail(where, key, problem)
 
-    for key in entry:
-        if key not in _CLAIM_KEYS:
-            fail(key, "unknown key")
-    for key in ("id", "source", "text", "world", "relation", "samples"):
-        if key not in entry:
-            fail(key, "missing")
+    spec.check(entry, _CLAIM_FIELDS, where)
     relation = entry["relation"]
     if relation not in RELATIONS:
         fail("relation", f"{relation!r} is not one of {', '.join(RELATIONS)}")
     samples = entry["samples"]
     fewest, most = RELATIONS[relation]
-    if not isinstance(samples, list) or not all(isinstance(s, dict) for s in samples):
-        fail("samples", "must be a list of tables of world keys")
     if not fewest <= len(samples) <= most:
         fail("samples", f"relation '{relation}' compares {fewest}"
                         f"{'' if fewest == most else f'..{most}'} samples, not {len(samples)}")
 
-    def whole(key: str, minimum: int) -> int:
+    def given(key: str):
         value = entry.get(key, defaults.get(key))
-        if not isinstance(value, int) or isinstance(value, bool) or value < minimum:
-            fail(key, f"must be a whole number >= {minimum}")
+        if value is None:
+            fail(key, "missing (give it for the claim or in [defaults])")
         return value
 
-    def number(key: str, needed: bool):
-        value = entry.get(key)
-        if value is None:
-            if needed:
+    def needed(key: str, needs: bool) -> float | None:
+        if key not in entry:
+            if needs:
                 fail(key, f"relation '{relation}' needs it")
             return None
-        if not isinstance(value, (int, float)) or isinstance(value, bool):
-            fail(key, "must be a number")
-        return float(value)
+        return float(entry[key])
 
-    than = number("than", relation in ("above", "below", "rate_above"))
-    margin = number("margin", relation == "equivalent")
+    than = needed("than", relation in ("above", "below", "rate_above"))
+    margin = needed("margin", relation == "equivalent")
     along = entry.get("along")
     if relation in ("increasing", "decreasing"):
         if not (isinstance(along, list) and len(along) == len(samples)
                 and all(isinstance(v, (int, float)) for v in along)):
             fail("along", "must give one number per sample")
     paper = entry.get("paper")
-    if paper is not None and not (isinstance(paper, list) and len(paper) == len(samples)):
+    if paper is not None and len(paper) != len(samples):
         fail("paper", "must give one value per sample")
     base = entry.get("set", {})
-    if not isinstance(base, dict):
-        fail("set", "must be a table of world keys")
-    steps = whole("steps", 1) if "steps" in entry or "steps" in defaults else None
+    steps = given("steps") if "steps" in entry or "steps" in defaults else None
     built = []
     for sample in samples:
         keys = {k: v for k, v in {**base, **sample}.items() if k != "metric"}
@@ -203,17 +193,16 @@ def _claim(entry: dict, defaults: dict, index: int) -> Claim:
         label = ", ".join(f"{k} = {v}" for k, v in sample.items() if k != "metric") or \
             (metric if "metric" in sample else entry["world"])
         built.append(Sample(world, metric, label))
-    seeds, quick_seeds, min_seeds = whole("seeds", 1), whole("quick_seeds", 1), whole("min_seeds", 1)
+    seeds, quick_seeds, min_seeds = given("seeds"), given("quick_seeds"), given("min_seeds")
     panel = entry.get("panel")
-    if panel is not None and not (isinstance(panel, int) and
-                                  0 <= panel <= min(steps or s.world.steps for s in built)):
+    if panel is not None and panel > min(steps or s.world.steps for s in built):
         fail("panel", "must be a step the runs reach")
     series = entry.get("series")
     if series is not None and series not in COLUMNS:
         fail("series", f"{series!r} is not a metrics column ({', '.join(COLUMNS[1:])})")
-    return Claim(id=name, source=str(entry["source"]), text=str(entry["text"]), relation=relation,
+    return Claim(id=name, source=entry["source"], text=entry["text"], relation=relation,
                  samples=tuple(built), steps=steps, seeds=seeds, quick_seeds=quick_seeds,
-                 min_seeds=min_seeds, quick=bool(entry.get("quick", False)),
+                 min_seeds=min_seeds, quick=entry.get("quick", False),
                  paper=None if paper is None else tuple(paper),
                  along=None if along is None else tuple(float(v) for v in along),
                  than=than, margin=margin, world_name=entry["world"], panel=panel,

@@ -4,17 +4,18 @@ A suite file (``worlds/regress/quick.toml`` and ``full.toml`` ship with physswar
 one's header documents the format) holds one ``[[scenario]]`` per scenario: a world with some
 keys set, run for at most `steps` control steps on some substrates, and the metrics read from
 each run, each with the direction that is worse and a tolerance. Loading checks every entry
-and key once; a malformed entry is a one-line `SuiteError` naming the scenario and the key.
+and key once (`physswarm.core.specfile`); a malformed entry is a one-line `SuiteError` naming
+the file, the scenario and the key.
 A scenario's runs are run keys (`Scenario.keys`), run by the executor into the run store.
 """
 
 from __future__ import annotations
 
-import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable, NoReturn
 
+from physswarm.core import specfile
 from physswarm.core.bundled import bundled
 from physswarm.scenario import world as worlds
 from physswarm.analysis.claims import DERIVED, check_metric
@@ -24,13 +25,28 @@ from physswarm.batch.store import RunKey
 #: The suites shipped with physswarm, by name.
 BUNDLED_SUITES = ("quick", "full")
 WORSE = ("higher", "lower")
-_DEFAULT_KEYS = {"seeds", "alpha", "tolerance", "substrates"}
-_SCENARIO_KEYS = {"id", "text", "world", "set", "steps", "substrates", "metrics"}
+_SUBSTRATES = specfile.Field(
+    (list,), f"a list of distinct substrates ({', '.join(SUBSTRATES)})",
+    check=lambda v: bool(v) and all(s in SUBSTRATES for s in v) and len(set(v)) == len(v))
+_DEFAULT_FIELDS = {
+    "seeds": specfile.whole(2, required=True),
+    "alpha": specfile.Field((int, float), "a number between 0 and 1", required=True,
+                            check=lambda v: 0 < v < 1),
+    "tolerance": specfile.number(0), "substrates": _SUBSTRATES,
+}
+_SCENARIO_FIELDS = {
+    "id": specfile.string(required=True), "text": specfile.string(),
+    "world": specfile.string(required=True), "set": specfile.world_keys(),
+    "steps": specfile.whole(1, required=True), "substrates": _SUBSTRATES,
+    "metrics": specfile.Field((list,), "a list of tables { metric, worse, tolerance }",
+                              required=True,
+                              check=lambda v: bool(v) and all(isinstance(m, dict) for m in v)),
+}
 _METRIC_KEYS = {"metric", "worse", "tolerance"}
 
 
 class SuiteError(ValueError):
-    """A suite file that cannot be used (one line naming the scenario and the key)."""
+    """A suite file that cannot be used (one line naming the file, the scenario and the key)."""
 
 
 @dataclass(frozen=True)
@@ -89,12 +105,8 @@ def read(name_or_path: str) -> tuple[str, str, str]:
         shown = f"worlds/regress/{name_or_path}.toml"  # the same on every machine
     else:
         path, shown = Path(name_or_path), name_or_path
-    try:
-        return path.stem, str(shown), path.read_text()
-    except (OSError, UnicodeDecodeError) as exc:
-        hint = f" (bundled suites: {', '.join(BUNDLED_SUITES)})" if "/" not in name_or_path else ""
-        raise SuiteError(f"suite file '{path}' cannot be read: "
-                         f"{getattr(exc, 'strerror', None) or exc}{hint}") from None
+    hint = f" (bundled suites: {', '.join(BUNDLED_SUITES)})" if "/" not in name_or_path else ""
+    return path.stem, str(shown), _spec(str(path)).read(path, hint)
 
 
 def load(name_or_path: str) -> Suite:
@@ -103,73 +115,32 @@ def load(name_or_path: str) -> Suite:
 
 def loads(name: str, path: str, text: str) -> Suite:
     """The suite in a suite file's text, every entry checked (and every world loaded)."""
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise SuiteError(f"suite file '{path}' is not valid TOML: {exc}") from None
-    defaults = data.get("defaults", {})
-    unknown = sorted(set(data) - {"defaults", "scenario"})
-    if unknown:
-        raise SuiteError(f"suite file '{path}': unknown table or key '{unknown[0]}'")
-    for key in defaults:
-        if key not in _DEFAULT_KEYS:
-            raise SuiteError(f"suite file '{path}': unknown key '{key}' in [defaults]")
-
-    def fail_default(key: str, problem: str) -> NoReturn:
-        raise SuiteError(f"suite file '{path}', [defaults] key '{key}': {problem}")
-
-    seeds = _whole(defaults.get("seeds"), 2, lambda problem: fail_default("seeds", problem))
-    alpha = _fraction(defaults.get("alpha"), lambda problem: fail_default("alpha", problem))
-    entries = data.get("scenario")
-    if not isinstance(entries, list) or not entries:
-        raise SuiteError(f"suite file '{path}' has no [[scenario]] entries")
-    scenarios = tuple(_scenario(entry, defaults, i) for i, entry in enumerate(entries))
+    spec = _spec(path)
+    defaults, entries = spec.parse(text, _DEFAULT_FIELDS, "scenario")
+    scenarios = tuple(_scenario(spec, entry, defaults, i) for i, entry in enumerate(entries))
     ids = [s.id for s in scenarios]
     twice = sorted({i for i in ids if ids.count(i) > 1})
     if twice:
-        raise SuiteError(f"scenario '{twice[0]}': the id is used twice")
-    return Suite(name, path, text, seeds, alpha, scenarios)
+        spec.fail(f"scenario '{twice[0]}'", None, "the id is used twice")
+    return Suite(name, path, text, defaults["seeds"], float(defaults["alpha"]), scenarios)
 
 
-def _whole(value, minimum: int, fail) -> int:
-    if not isinstance(value, int) or isinstance(value, bool) or value < minimum:
-        fail(f"must be a whole number >= {minimum}")
-    return value
+def _spec(path: str) -> specfile.SpecFile:
+    return specfile.SpecFile("suite", path, SuiteError)
 
 
-def _fraction(value, fail) -> float:
-    if not isinstance(value, (int, float)) or isinstance(value, bool) or not 0 < value < 1:
-        fail("must be a number between 0 and 1")
-    return float(value)
-
-
-def _scenario(entry, defaults: dict, index: int) -> Scenario:
-    name = entry.get("id", f"#{index + 1}") if isinstance(entry, dict) else f"#{index + 1}"
+def _scenario(spec: specfile.SpecFile, entry, defaults: dict, index: int) -> Scenario:
+    name = specfile.entry_name(entry, "id", index)
 
     def fail(key: str, problem: str) -> NoReturn:
-        raise SuiteError(f"scenario '{name}', key '{key}': {problem}")
+        spec.fail(f"scenario '{name}'", key, problem)
 
-    for key in entry:
-        if key not in _SCENARIO_KEYS:
-            fail(key, "unknown key")
-    for key in ("id", "world", "steps", "metrics"):
-        if key not in entry:
-            fail(key, "missing")
+    spec.check(entry, _SCENARIO_FIELDS, f"scenario '{name}'")
     set_keys = entry.get("set", {})
-    if not isinstance(set_keys, dict):
-        fail("set", "must be a table of world keys")
-    steps = _whole(entry["steps"], 1, lambda problem: fail("steps", problem))
     substrates = entry.get("substrates", defaults.get("substrates", list(SUBSTRATES)))
-    if not (isinstance(substrates, list) and substrates and
-            all(s in SUBSTRATES for s in substrates) and len(set(substrates)) == len(substrates)):
-        fail("substrates", f"must be a list of distinct substrates ({', '.join(SUBSTRATES)})")
-    metrics = entry["metrics"]
-    if not (isinstance(metrics, list) and metrics and all(isinstance(m, dict) for m in metrics)):
-        fail("metrics", "must be a list of tables { metric, worse, tolerance }")
-    scenario = Scenario(id=str(name), text=str(entry.get("text", "")),
-                        world_name=str(entry["world"]), set_keys=set_keys, steps=steps,
-                        substrates=tuple(substrates),
-                        metrics=tuple(_metric(m, defaults, fail) for m in metrics))
+    scenario = Scenario(id=name, text=entry.get("text", ""), world_name=entry["world"],
+                        set_keys=set_keys, steps=entry["steps"], substrates=tuple(substrates),
+                        metrics=tuple(_metric(m, defaults, fail) for m in entry["metrics"]))
     names = [m.name for m in scenario.metrics]
     if len(set(names)) != len(names):
         fail("metrics", "a metric is listed twice")

@@ -20,7 +20,6 @@ from __future__ import annotations
 
 import csv
 import io
-import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -28,6 +27,7 @@ import numpy as np
 
 from physswarm.batch import sweep as batch
 from physswarm.core import registry
+from physswarm.core import specfile
 from physswarm.core.bundled import bundled
 from physswarm.analysis import claims as claimlib
 from physswarm.scenario import world as worlds
@@ -35,8 +35,14 @@ from physswarm.batch.executor import Executor, execute
 from physswarm.core.files import write_atomic
 from physswarm.batch.store import RunKey, Store
 
-_DEFAULT_KEYS = {"seeds", "steps_tolerance", "shape_tolerance", "ablation"}
-_ROW_KEYS = {"name", "world", "set"}
+_DEFAULT_FIELDS = {
+    "seeds": specfile.whole(1), "steps_tolerance": specfile.number(0),
+    "shape_tolerance": specfile.number(0),
+    "ablation": specfile.Field((list,), "a list of row names",
+                               check=lambda v: all(isinstance(n, str) for n in v)),
+}
+_ROW_FIELDS = {"name": specfile.string(), "world": specfile.string(required=True),
+               "set": specfile.world_keys()}
 #: The lattice side of every row: the program's behaviours, all on.
 TWIN = ('compat="program"',)
 
@@ -60,65 +66,34 @@ class Rows:
 
 def load(path: Path | None = None) -> Rows:
     """The rows of a rows file (default: the bundled one), every row's world checked; a
-    malformed entry is a one-line `WorldError` naming the row and the key."""
+    malformed entry is a one-line `WorldError` naming the file, the row and the key."""
     if path is None:
         path, shown = bundled("twin")["rows"], "worlds/twin/rows.toml"
     else:
         shown = str(path)
-    try:
-        data = tomllib.loads(Path(path).read_text())
-    except (OSError, UnicodeDecodeError) as exc:
-        raise worlds.WorldError(f"rows file '{shown}' cannot be read: "
-                                f"{getattr(exc, 'strerror', None) or exc}") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise worlds.WorldError(f"rows file '{shown}' is not valid TOML: {exc}") from None
-    defaults = data.get("defaults", {})
-    if unknown := sorted({*set(data) - {"defaults", "row"}, *set(defaults) - _DEFAULT_KEYS}):
-        raise worlds.WorldError(f"rows file '{shown}': unknown table or key '{unknown[0]}'")
-    seeds = defaults.get("seeds", 10)
-    if not isinstance(seeds, int) or isinstance(seeds, bool) or seeds < 1:
-        raise worlds.WorldError(f"rows file '{shown}', [defaults] key 'seeds': must be a whole "
-                                f"number >= 1")
-    tolerances = {}
-    for key, default in (("steps_tolerance", 0.10), ("shape_tolerance", 0.05)):
-        value = defaults.get(key, default)
-        if not isinstance(value, (int, float)) or isinstance(value, bool) or value < 0:
-            raise worlds.WorldError(f"rows file '{shown}', [defaults] key '{key}': must be a "
-                                    f"number >= 0")
-        tolerances[key] = float(value)
-    entries = data.get("row")
-    if not isinstance(entries, list) or not entries:
-        raise worlds.WorldError(f"rows file '{shown}' has no [[row]] entries")
-    rows = tuple(_row(entry, i) for i, entry in enumerate(entries))
+    spec = specfile.SpecFile("rows", shown, worlds.WorldError)
+    defaults, entries = spec.parse(spec.read(path), _DEFAULT_FIELDS, "row")
+    rows = tuple(_row(spec, entry, i) for i, entry in enumerate(entries))
     names = [r.name for r in rows]
     if twice := sorted({n for n in names if names.count(n) > 1}):
-        raise worlds.WorldError(f"row '{twice[0]}': the name is used twice")
+        spec.fail(f"row '{twice[0]}'", None, "the name is used twice")
     ablation = defaults.get("ablation", [])
-    if not (isinstance(ablation, list) and all(name in names for name in ablation)):
-        raise worlds.WorldError(f"rows file '{shown}', [defaults] key 'ablation': must be a "
-                                f"list of row names")
-    return Rows(shown, seeds, tolerances["steps_tolerance"], tolerances["shape_tolerance"], rows,
+    if not all(name in names for name in ablation):
+        spec.fail("[defaults]", "ablation", "must be a list of row names")
+    return Rows(shown, defaults.get("seeds", 10), float(defaults.get("steps_tolerance", 0.10)),
+                float(defaults.get("shape_tolerance", 0.05)), rows,
                 tuple(r for name in ablation for r in rows if r.name == name))
 
 
-def _row(entry, index: int) -> Row:
-    name = str(entry.get("name", f"#{index + 1}")) if isinstance(entry, dict) else f"#{index + 1}"
-    if not isinstance(entry, dict):
-        raise worlds.WorldError(f"row '{name}': must be a table")
-    for key in entry:
-        if key not in _ROW_KEYS:
-            raise worlds.WorldError(f"row '{name}', key '{key}': unknown key")
-    if "world" not in entry:
-        raise worlds.WorldError(f"row '{name}', key 'world': missing")
+def _row(spec: specfile.SpecFile, entry, index: int) -> Row:
+    name = specfile.entry_name(entry, "name", index)
+    spec.check(entry, _ROW_FIELDS, f"row '{name}'")
     sets = entry.get("set", {})
-    if not isinstance(sets, dict):
-        raise worlds.WorldError(f"row '{name}', key 'set': must be a table of world keys")
-    row = Row(name, str(entry["world"]), tuple(f"{k}={worlds.toml_value(v)}"
-                                               for k, v in sets.items()))
+    row = Row(name, entry["world"], tuple(f"{k}={worlds.toml_value(v)}" for k, v in sets.items()))
     try:
         worlds.load(row.world_name, [*row.sets, *TWIN])
     except worlds.WorldError as exc:
-        raise worlds.WorldError(f"row '{name}', key '{'set' if sets else 'world'}': {exc}") from None
+        spec.fail(f"row '{name}'", "set" if sets else "world", str(exc))
     return row
 
 
