@@ -89,7 +89,7 @@ def act_one_at_a_time(kernel, rule, order, by_cell, rank, cell, occupant, active
                 if there < 0 and not wall[neighbours[here, k]]:
                     empty |= 1 << k
         for k in range(6):
-            if occupied_at[k] and occupied_at[(k + 1) % 6]:
+            if occupied_at[k] and occupied_at[NEXT_FACE[k]]:
                 linked |= 1 << k
         own = values[here] if values_on_cell else values[m]
         face = kernel(occupied, empty, linked, own, heard_value, occupied_at,

@@ -33,6 +33,7 @@ import numba
 import numpy as np
 
 from physswarm.core import light as lightlib
+from physswarm.core.geometry import NEXT_FACE
 from physswarm.substrates.physics.motion import ARRIVAL
 from physswarm.substrates.physics.neighbours import Grid
 from physswarm.core.view import FACES, LIGHT_LIT, LIGHT_NONE, LIGHT_SHADOWED, FaceView
@@ -78,7 +79,7 @@ def see_each_other(neighbour, seen_keys, n):
     linked = np.zeros(neighbour.shape, dtype=np.bool_)
     for i in range(neighbour.shape[0]):
         for k in range(6):
-            a, b = neighbour[i, k], neighbour[i, (k + 1) % 6]
+            a, b = neighbour[i, k], neighbour[i, NEXT_FACE[k]]
             if a >= 0 and b >= 0:
                 key = min(a, b) * n + max(a, b)
                 at = np.searchsorted(seen_keys, key)
