@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from physswarm.core.geometry import HexGrid
+from physswarm.core.geometry import SQRT3_2, HexGrid
 from physswarm.scenario.world import World
 
 
@@ -31,7 +31,7 @@ def start_cells(world: World, grid: HexGrid, rng: np.random.Generator):
     col, row = grid.col_row(np.arange(grid.size))
     wall = wall_cells(world, grid)
     sx, sy = world.start
-    dist = np.hypot(col - (sx - 1), (row - (sy - 1)) * np.sqrt(3.0) / 2.0)
+    dist = np.hypot(col - (sx - 1), (row - (sy - 1)) * SQRT3_2)
     start = (dist <= world.R) & ~wall
     dormant = ~start & ~wall & (rng.random(grid.size) < world.q)
     cells = np.concatenate([np.flatnonzero(start), np.flatnonzero(dormant)])

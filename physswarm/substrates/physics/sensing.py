@@ -33,7 +33,7 @@ import numba
 import numpy as np
 
 from physswarm.core import light as lightlib
-from physswarm.core.geometry import NEXT_FACE
+from physswarm.core.geometry import NEXT_FACE, SQRT3_2
 from physswarm.substrates.physics.motion import ARRIVAL
 from physswarm.substrates.physics.neighbours import Grid
 from physswarm.core.view import FACES, LIGHT_LIT, LIGHT_NONE, LIGHT_SHADOWED, FaceView
@@ -240,7 +240,7 @@ def sense(positions: np.ndarray, angles: np.ndarray, active: np.ndarray, bonds, 
     linked = see_each_other(neighbour, seen[:, 0] * n + seen[:, 1], n)  # seen is sorted
     # the lattice's scan order: rows bottom to top, left to right within a row
     rank = np.empty(n, dtype=np.int64)
-    row = np.round(positions[:, 1] / (geo.contact * np.sqrt(3) / 2))
+    row = np.round(positions[:, 1] / (geo.contact * SQRT3_2))
     rank[np.lexsort((positions[:, 0], row))] = np.arange(n)
     view = FaceView(rows=np.arange(n), neighbour=neighbour, blocked=blocked, wall=wall,
                     linked=linked, light_dir=np.zeros((n, 2)), light=np.zeros(n, np.int8),
