@@ -13,16 +13,16 @@ import json
 import math
 import tomllib
 from dataclasses import dataclass
-from importlib import resources
 from pathlib import Path
 from typing import Any, Callable, Collection
 
 import numpy as np
 
 from physswarm.core import registry
+from physswarm.core.bundled import bundled
+from physswarm.core.geometry import SQRT3_2, hex_centre
 from physswarm.hardware import imperfect as hardware
-from physswarm.core.geometry import SQRT3_2
-from physswarm.core.keys import Key, any_value, one_of
+from physswarm.core.keys import Key, any_value
 
 
 
@@ -136,7 +136,7 @@ class World:
     @staticmethod
     def cell_centre(x: int, y: int) -> np.ndarray:
         """Plane coordinates of lattice cell (x, y), 1-based."""
-        return np.array([(x - 1) + 0.5 * ((y - 1) % 2), (y - 1) * SQRT3_2])
+        return np.array(hex_centre(x - 1, y - 1))
 
     def wall_rects(self) -> np.ndarray:
         """(k, 4) the wall as rectangles (x0, y0, x1, y1): wall_x columns thick, the opening
@@ -154,12 +154,6 @@ class World:
                          [middle - half, gap_mid + gap_half, middle + half, height]])
 
 
-def bundled_worlds() -> dict[str, Path]:
-    """Name -> path of the worlds shipped with physswarm."""
-    folder = resources.files("physswarm.worlds")
-    return {Path(str(p)).stem: Path(str(p)) for p in folder.iterdir() if str(p).endswith(".toml")}
-
-
 def describe(path: Path) -> str:
     """The first line of the world's description ("" if it has none)."""
     with open(path, "rb") as fh:
@@ -174,7 +168,7 @@ def resolve_path(name_or_path: str) -> Path:
         if not path.is_file():
             raise WorldError(f"world file '{name_or_path}' does not exist")
         return path
-    worlds = bundled_worlds()
+    worlds = bundled("worlds")
     if name_or_path not in worlds:
         raise WorldError(f"unknown world '{name_or_path}': bundled worlds are {', '.join(sorted(worlds))}"
                          " (or give a path to a .toml file)")

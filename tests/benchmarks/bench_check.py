@@ -14,7 +14,7 @@ import time
 import numpy as np
 
 from physswarm.core import registry
-from physswarm.core import invariants, metrics
+from physswarm.core import metrics
 from physswarm.scenario import world as worlds
 from physswarm.runner.run import SUBSTRATES, make_substrate
 

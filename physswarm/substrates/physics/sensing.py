@@ -33,6 +33,7 @@ import numba
 import numpy as np
 
 from physswarm.core import light as lightlib
+from physswarm.core.geometry import NEXT_FACE, SQRT3_2
 from physswarm.substrates.physics.motion import ARRIVAL
 from physswarm.substrates.physics.neighbours import Grid
 from physswarm.core.view import FACES, LIGHT_LIT, LIGHT_NONE, LIGHT_SHADOWED, FaceView
@@ -78,7 +79,7 @@ def see_each_other(neighbour, seen_keys, n):
     linked = np.zeros(neighbour.shape, dtype=np.bool_)
     for i in range(neighbour.shape[0]):
         for k in range(6):
-            a, b = neighbour[i, k], neighbour[i, (k + 1) % 6]
+            a, b = neighbour[i, k], neighbour[i, NEXT_FACE[k]]
             if a >= 0 and b >= 0:
                 key = min(a, b) * n + max(a, b)
                 at = np.searchsorted(seen_keys, key)
@@ -267,7 +268,7 @@ def _scan_rank(positions: np.ndarray, geo: Geometry) -> np.ndarray:
     """Each module's place in the lattice's scan order: rows bottom to top, left to right
     within a row."""
     rank = np.empty(len(positions), dtype=np.int64)
-    row = np.round(positions[:, 1] / (geo.contact * np.sqrt(3) / 2))
+    row = np.round(positions[:, 1] / (geo.contact * SQRT3_2))
     rank[np.lexsort((positions[:, 0], row))] = np.arange(len(positions))
     return rank
 
