@@ -377,3 +377,10 @@ def test_store_prune_on_the_command_line(tmp_path, capsys):
     assert main(["store", "prune", "--store", str(tmp_path / "store")]) == 0
     assert "removed 1 runs" in capsys.readouterr().out and not store.folder(keys[0]).exists()
     assert main(["store", "prune", "--store", str(tmp_path / "nothing")]) == 2
+
+
+def test_the_sweeps_python_default_substrate_is_the_commands():
+    from physswarm.core.registry import DEFAULT_SUBSTRATE
+
+    keys = batch.plan("light", {}, [0], steps=5, overrides=SMALL)
+    assert [k.substrate for k in keys] == [DEFAULT_SUBSTRATE] == ["physics"]

@@ -80,25 +80,26 @@ def parse_substrates(text: str, simulated: bool = True) -> list[str]:
     return names
 
 
-def plan(world_name: str, grid: dict[str, list], seeds: list[int], substrates=("lattice",),
-         steps: int | None = None, overrides=(), program: Path | None = None) -> list[RunKey]:
+def plan(world_name: str, grid: dict[str, list], seeds: list[int],
+         substrates=(registry.DEFAULT_SUBSTRATE,), steps: int | None = None, overrides=(),
+         program: Path | None = None) -> list[RunKey]:
     """The run key of every grid point, substrate and seed; every combination is validated
-    before anything runs, so bad input runs nothing. The "program" substrate runs the
-    published program's file `program` (`physswarm.substrates.program.harness`)."""
+    before anything runs, so bad input runs nothing. A substrate whose runs take a file (the
+    published program, `physswarm.substrates.program`) runs the file `program`."""
     if steps is not None and "steps" in grid:
         raise worlds.WorldError("give 'steps' either in --grid or as --steps, not both")
-    if ("program" in substrates) != (program is not None):
+    takes_file = [s for s in substrates if registry.substrate(s).takes_file]
+    if bool(takes_file) != (program is not None):
         raise worlds.WorldError("--substrate program needs --program PROGRAM.js, and "
                                 "--program needs --substrate program")
     points = [[*overrides, *(f"{k}={worlds.toml_value(v)}" for k, v in zip(grid, p))]
               for p in itertools.product(*grid.values())]
     plans = [(worlds.load(world_name, sets), sets) for sets in points]
-    if program is not None:
-        from physswarm.substrates.program.harness import check_runnable
-
-        check_runnable(program, plans)
+    for substrate in takes_file:
+        if (check := registry.substrate(substrate).check_plan) is not None:
+            check(program, plans)
     return [RunKey.of(world, substrate, seed, steps=steps,
-                      program=program if substrate == "program" else None)
+                      program=program if substrate in takes_file else None)
             for world, _ in plans for substrate in substrates for seed in seeds]
 
 

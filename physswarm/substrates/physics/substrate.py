@@ -22,13 +22,15 @@ this because its cells re-touch at once, disks do not, and the group splits.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import replace
+from types import SimpleNamespace
 
 import numpy as np
 
 from physswarm.hardware import imperfect as hardware
 from physswarm.core.contract import MessageChannel, PerfectChannel, control_step
 from physswarm.scenario.layout import start_positions
+from physswarm.substrates.physics.backend import KEYS
 from physswarm.substrates.physics.contention import neighbour_lists, take_turns
 from physswarm.substrates.physics.joints import Bonds
 from physswarm.substrates.physics.motion import Drive, Moves
@@ -48,32 +50,9 @@ NO_MODULES = np.zeros(0, dtype=np.int64)
 REACH_RADIUS = 1.05
 
 
-@dataclass(frozen=True)
-class PhysicsParams:
-    """The physics world keys (see `physswarm.scenario.world.SCHEMA`)."""
-
-    radius: float
-    damping: float
-    thrust: float
-    dt: float
-    substeps: int
-    move_rounds: int
-    move_timeout: int
-    iterations: int
-    stiffness: float
-    bond_damping: float
-    break_force: float
-    latch: float
-    touch: float
-
-    @classmethod
-    def from_world(cls, p: dict) -> "PhysicsParams":
-        return cls(radius=p["module_radius"], damping=p["damping"], thrust=p["thrust"],
-                   dt=p["dt"], substeps=p["substeps"], move_rounds=p["move_rounds"],
-                   move_timeout=p["move_timeout"], iterations=p["solver_iterations"],
-                   stiffness=p["bond_stiffness"], bond_damping=p["bond_damping"],
-                   break_force=p["break_force"], latch=p["latch_distance"],
-                   touch=p["touch_distance"])
+def physics_params(params: dict) -> SimpleNamespace:
+    """The physics world keys of a world's `params`, by their key names (`backend.KEYS`)."""
+    return SimpleNamespace(**{key: params[key] for key in KEYS})
 
 
 class PhysicsSubstrate:
@@ -89,18 +68,18 @@ class PhysicsSubstrate:
         """`layout` = (positions, active) replaces the world's start (tests place modules)."""
         self.world, self.controller = world, controller
         self.channel: MessageChannel = PerfectChannel()
-        self.params = prm = PhysicsParams.from_world(world.params)
+        self.params = prm = physics_params(world.params)
         positions, active = start_positions(world, rng) if layout is None else layout
         positions = np.asarray(positions, float)
-        contact = 2.0 * prm.radius
+        contact = 2.0 * prm.module_radius
         walls = world.wall_rects()
-        self.geo = Geometry(contact=contact, touch=prm.touch * contact, latch=prm.latch * contact,
-                            exclusion=EXCLUSION * contact, radius=prm.radius, walls=walls,
-                            bounds=arena_bounds(world.extent, prm.radius))
-        self.space, bodies = build_space(positions, prm.radius, walls, self.geo.bounds,
-                                         prm.damping, prm.iterations)
+        self.geo = Geometry(contact=contact, touch=prm.touch_distance * contact, latch=prm.latch_distance * contact,
+                            exclusion=EXCLUSION * contact, radius=prm.module_radius, walls=walls,
+                            bounds=arena_bounds(world.extent, prm.module_radius))
+        self.space, bodies = build_space(positions, prm.module_radius, walls, self.geo.bounds,
+                                         prm.damping, prm.solver_iterations)
         self.bodies = Bodies(self.space, bodies)
-        self.bonds = Bonds(self.space, bodies, prm.stiffness, prm.bond_damping, prm.break_force,
+        self.bonds = Bonds(self.space, bodies, prm.bond_stiffness, prm.bond_damping, prm.break_force,
                            rest=contact)
         n = len(positions)
         self.active = np.asarray(active, bool).copy()
@@ -118,7 +97,7 @@ class PhysicsSubstrate:
         self.source = world.cell_centre(*world.light_source) if world.light else None
         self.scene = Scene(size=world.extent, walls=walls,
                            light=None if self.source is None else tuple(self.source),
-                           reach_radius=REACH_RADIUS * contact, radius=prm.radius)
+                           reach_radius=REACH_RADIUS * contact, radius=prm.module_radius)
         self.sense_bodies()
         self.bonds.add(self.sensed.latchable)
         self.sense_bodies()
