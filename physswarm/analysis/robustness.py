@@ -193,6 +193,13 @@ def _row(imperfection: str, level, world: str, substrate: str, runs: list[dict])
     }
 
 
+#: Physics as wide hollow squares under the lattice's small dots on a dashed line, so that
+#: where the two substrates give the same value both stay visible; any other substrate plain.
+LINE_STYLES = {"physics": dict(marker="s", ms=9, mfc="none", ls="-", lw=2.2, zorder=2),
+               "lattice": dict(marker="o", ms=4, ls="--", lw=1, zorder=3)}
+OTHER_LINE = dict(marker="^", ms=6, ls=":", lw=1.5, zorder=4)
+
+
 def draw(rows: list[dict], imperfection: str, out: Path) -> Path:
     """Five panels against the level: fraction reaching the light, median steps to it, mean
     shape index, mean groups and active modules at the end; one line per world and
@@ -211,11 +218,8 @@ def draw(rows: list[dict], imperfection: str, out: Path) -> Path:
     lines = dict.fromkeys((r["world"], r["substrate"]) for r in rows)
     for i, (world, substrate) in enumerate(lines):
         mine = [r for r in rows if (r["world"], r["substrate"]) == (world, substrate)]
-        # physics: wide hollow squares under the lattice's small dots on a dashed line, so
-        # where the two substrates give the same value both stay visible
-        style = (dict(marker="s", ms=9, mfc="none", ls="-", lw=2.2, zorder=2)
-                 if substrate == "physics" else dict(marker="o", ms=4, ls="--", lw=1, zorder=3))
-        style.update(color=f"C{i % 10}", label=f"{world} ({substrate})")
+        style = {**LINE_STYLES.get(substrate, OTHER_LINE), "color": f"C{i % 10}",
+                 "label": f"{world} ({substrate})"}
         for ax, (column, _) in zip(axes, panels):
             points = [(r["level"], r[column]) for r in mine if r[column] != ""]
             if points:
