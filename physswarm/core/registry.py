@@ -1,5 +1,6 @@
-"""Controllers and substrates are chosen by name, not imported: bundled ones, ``module:Name``,
-entry points.
+"""Controllers and substrates are chosen by name, not imported: bundled ones, ``module:Name``
+(from the installed packages or the current folder), entry points; a controller also as
+``path/to/file.py:Class``.
 
 A world's ``controller`` key (and ``--controller``) names the module program; ``--substrate``
 names where the modules live. Another package can offer either under an entry-point group::
@@ -19,9 +20,11 @@ from __future__ import annotations
 import importlib
 import importlib.util
 import pkgutil
+import sys
 from dataclasses import dataclass, field
 from functools import lru_cache
 from importlib.metadata import entry_points
+from pathlib import Path
 from typing import Any, Callable
 
 from physswarm.core.contract import Controller, ControllerError
@@ -52,7 +55,7 @@ REQUIRED = ("dormant_steps", "potentials", "revives", "moves", "goes_dormant", "
 def controller_class(name: str) -> type[Controller]:
     """The controller class `name` stands for, checked against the contract."""
     path = _path(name, BUNDLED, ENTRY_POINT_GROUP, "controller", ControllerError)
-    cls = _load(path, ControllerError)
+    cls = _load(path, ControllerError, files=True)
     _check(cls, path)
     return cls
 
@@ -72,12 +75,74 @@ def _path(name: str, bundled: dict[str, str], group: str, what: str, error: type
     return found[name].value
 
 
-def _load(path: str, error: type):
-    module_name, _, attribute = path.partition(":")
+def _load(path: str, error: type, files: bool = False):
+    """What ``module:Name`` (or, with `files`, ``path/to/file.py:Name``) names."""
+    module_name, _, attribute = path.rpartition(":")
+    is_file = files and module_name.endswith(".py")
+    if not attribute.isidentifier() or not (
+            is_file or all(part.isidentifier() for part in module_name.split("."))):
+        raise error(f"cannot load '{path}': give "
+                    + ("module:Class or path/to/file.py:Class" if files else "module:NAME"))
+    hint = ", or give path/to/file.py:Class" if files else ""
+    module = (_from_file(path, module_name, error) if is_file
+              else _import(path, module_name, error, hint))
+    if not hasattr(module, attribute):
+        classes = sorted(k for k, v in vars(module).items()
+                         if isinstance(v, type) and v.__module__ == module.__name__)
+        raise error(f"cannot load '{path}': module '{module.__name__}' has no '{attribute}'"
+                    + (f" (its classes: {', '.join(classes)})" if 0 < len(classes) <= 8 else ""))
+    return getattr(module, attribute)
+
+
+def _on_path(folder: Path) -> None:
+    # Deliberate: a plug-in's folder stays on sys.path for the rest of the process, so that
+    # its own imports (lazy ones too) and the run key's closure (importlib.util.find_spec)
+    # find the helpers beside it; appended last, so it shadows no installed module.
+    if str(folder) not in sys.path:
+        sys.path.append(str(folder))
+
+
+def _import(path: str, module_name: str, error: type, hint: str):
+    """Import `module_name` from the installed packages or, failing that, the current folder."""
+    _on_path(Path.cwd())
     try:
-        return getattr(importlib.import_module(module_name), attribute)
-    except (ImportError, AttributeError) as exc:
-        raise error(f"cannot load '{path}': {exc}") from None
+        return importlib.import_module(module_name)
+    except Exception as exc:  # the plug-in's own code failed too: name it, without a traceback
+        missing = getattr(exc, "name", None) if isinstance(exc, ModuleNotFoundError) else None
+        if missing and f"{module_name}.".startswith(f"{missing}."):  # it, not one it imports
+            raise error(f"cannot load '{path}': no module '{missing}' in the current folder "
+                        f"({Path.cwd()}) or the installed packages; check the name{hint}"
+                        ) from None
+        raise error(f"cannot load '{path}': importing '{module_name}' raised "
+                    f"{type(exc).__name__}: {exc}") from None
+
+
+def _from_file(path: str, file: str, error: type):
+    """The module of a .py file, in sys.modules under its file's stem (so that the closure and
+    another process find its source by that name) with its folder on sys.path."""
+    source = Path(file).resolve()
+    if not source.is_file():
+        raise error(f"cannot load '{path}': no file {source}")
+    name = source.stem
+    known = sys.modules.get(name)
+    if known is not None:
+        if Path(getattr(known, "__file__", None) or "").resolve() == source:
+            return known
+        raise error(f"cannot load '{path}': the module name '{name}' is taken by "
+                    f"{getattr(known, '__file__', None) or 'a built-in'}; rename the file")
+    if not name.isidentifier():
+        raise error(f"cannot load '{path}': '{source.name}' is not a module name; rename it")
+    _on_path(source.parent)
+    spec = importlib.util.spec_from_file_location(name, source)
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[name] = module
+    try:
+        spec.loader.exec_module(module)
+    except Exception as exc:  # the plug-in's own code failed: name it, without a traceback
+        del sys.modules[name]
+        raise error(f"cannot load '{path}': importing {source} raised "
+                    f"{type(exc).__name__}: {exc}") from None
+    return module
 
 
 def _check(cls, path: str) -> None:

@@ -249,14 +249,21 @@ def validate(raw: dict, name: str = "world", overridden: Collection[str] = ()) -
         raise WorldError(f"world key 'controller' = {controller!r} has the wrong type: must be "
                          f"string ({WORLD_KEYS['controller'].allowed})")
     keys = schema(controller)
-    others = {key: spec for other in registry.BUNDLED if other != controller
-              for key, spec in _controller_keys(other).items() if key not in keys}
+    others, readers = {}, {}
+    for other in registry.BUNDLED:
+        if other != controller:
+            for key, spec in _controller_keys(other).items():
+                if key not in keys:
+                    others[key] = spec
+                    readers.setdefault(key, []).append(other)
+    listing = f"see 'physswarm worlds --keys --controller {controller}'"
     for key in raw:
         if key in others and key in overridden:
-            raise WorldError(f"world key '{key}' is not read by controller '{controller}' "
-                             f"(see 'physswarm worlds --keys --controller {controller}')")
+            raise WorldError(f"world key '{key}' is not read by controller '{controller}' but "
+                             f"by {', '.join(readers[key])} ({listing})")
         if key not in keys and key not in others:
-            raise WorldError(f"unknown world key '{key}' (see 'physswarm worlds --keys')")
+            raise WorldError(f"unknown world key '{key}': no bundled controller reads it, nor "
+                             f"'{controller}' ({listing})")
     params = {key: spec.default for key, spec in keys.items()}
     if any(raw.get(p[0]) == p[1] for p in _presets()):  # every behaviour not set on its own
         preset = program_behaviours(controller)
