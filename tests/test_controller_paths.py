@@ -120,3 +120,14 @@ def test_any_odd_module_and_class_is_a_controller_error_in_one_line(name):
     with pytest.raises(ControllerError) as info:
         registry.controller_class(name)
     assert "\n" not in str(info.value) and name in str(info.value)
+
+
+def test_a_key_of_another_controller_names_who_reads_it_and_an_unknown_key_where_to_look():
+    from physswarm.scenario import world as worlds
+    with pytest.raises(worlds.WorldError) as info:
+        worlds.load("aggregate", ['controller="baseline"', "p=0"])
+    assert str(info.value) == ("world key 'p' is not read by controller 'baseline' but by "
+                               "turing (see 'physswarm worlds --keys --controller baseline')")
+    with pytest.raises(worlds.WorldError) as info:
+        worlds.load("aggregate", ["colour=1"])
+    assert str(info.value).startswith("unknown world key 'colour': no bundled controller reads")

@@ -10,8 +10,9 @@ from pathlib import Path
 from physswarm.core import registry
 from physswarm.scenario import world as worlds
 
-CONTROLLER_HELP = (f"the module program: {', '.join(registry.BUNDLED)}, module:Class, or a name "
-                   f"registered under the entry-point group '{registry.ENTRY_POINT_GROUP}' "
+CONTROLLER_HELP = (f"the module program: {', '.join(registry.BUNDLED)}, module:Class (from the "
+                   f"installed packages or the current folder), path/to/file.py:Class, or a "
+                   f"name registered under the entry-point group '{registry.ENTRY_POINT_GROUP}' "
                    f"(world key 'controller', default {registry.DEFAULT_CONTROLLER})")
 
 
