@@ -236,6 +236,20 @@ def _controller_keys(controller: str) -> dict[str, Key]:
     return keys
 
 
+def _refuse_unread(raw: dict, controller: str, keys: dict, others: dict,
+                   overridden: Collection[str]) -> None:
+    """A key of `raw` that no controller reads, or (given on the command line) another's."""
+    listing = f"see 'physswarm worlds --keys --controller {controller}'"
+    for key in raw:
+        if key in others and key in overridden:
+            readers = [o for o in registry.BUNDLED if key in _controller_keys(o)]
+            raise WorldError(f"world key '{key}' is not read by controller '{controller}' but "
+                             f"by {', '.join(readers)} ({listing})")
+        if key not in keys and key not in others:
+            raise WorldError(f"unknown world key '{key}': no bundled controller reads it, nor "
+                             f"'{controller}' ({listing})")
+
+
 def validate(raw: dict, name: str = "world", overridden: Collection[str] = ()) -> World:
     """Check every key of `raw` against the schema of its controller; fill in defaults.
 
@@ -249,21 +263,9 @@ def validate(raw: dict, name: str = "world", overridden: Collection[str] = ()) -
         raise WorldError(f"world key 'controller' = {controller!r} has the wrong type: must be "
                          f"string ({WORLD_KEYS['controller'].allowed})")
     keys = schema(controller)
-    others, readers = {}, {}
-    for other in registry.BUNDLED:
-        if other != controller:
-            for key, spec in _controller_keys(other).items():
-                if key not in keys:
-                    others[key] = spec
-                    readers.setdefault(key, []).append(other)
-    listing = f"see 'physswarm worlds --keys --controller {controller}'"
-    for key in raw:
-        if key in others and key in overridden:
-            raise WorldError(f"world key '{key}' is not read by controller '{controller}' but "
-                             f"by {', '.join(readers[key])} ({listing})")
-        if key not in keys and key not in others:
-            raise WorldError(f"unknown world key '{key}': no bundled controller reads it, nor "
-                             f"'{controller}' ({listing})")
+    others = {key: spec for other in registry.BUNDLED if other != controller
+              for key, spec in _controller_keys(other).items() if key not in keys}
+    _refuse_unread(raw, controller, keys, others, overridden)
     params = {key: spec.default for key, spec in keys.items()}
     if any(raw.get(p[0]) == p[1] for p in _presets()):  # every behaviour not set on its own
         preset = program_behaviours(controller)
