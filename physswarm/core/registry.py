@@ -104,7 +104,8 @@ def _on_path(folder: Path) -> None:
 
 def _import(path: str, module_name: str, error: type, hint: str):
     """Import `module_name` from the installed packages or, failing that, the current folder."""
-    _on_path(Path.cwd())
+    if importlib.util.find_spec(module_name.partition(".")[0]) is None:  # only then, so that
+        _on_path(Path.cwd())  # a bundled controller's or substrate's imports are as they were
     try:
         return importlib.import_module(module_name)
     except Exception as exc:  # the plug-in's own code failed too: name it, without a traceback
