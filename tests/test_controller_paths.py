@@ -131,3 +131,10 @@ def test_a_key_of_another_controller_names_who_reads_it_and_an_unknown_key_where
     with pytest.raises(worlds.WorldError) as info:
         worlds.load("aggregate", ["colour=1"])
     assert str(info.value).startswith("unknown world key 'colour': no bundled controller reads")
+
+
+@pytest.mark.parametrize("stem", ["json", "this"])  # imported already, or not yet
+def test_a_file_named_like_another_module_is_refused_not_shadowing_it(tmp_path, stem):
+    (tmp_path / f"{stem}.py").write_text("class C:\n    pass\n")
+    with pytest.raises(ControllerError, match=f"the module name '{stem}' is taken by .+; rename"):
+        registry.controller_class(f"{tmp_path / stem}.py:C")

@@ -125,14 +125,17 @@ def _from_file(path: str, file: str, error: type):
     if not source.is_file():
         raise error(f"cannot load '{path}': no file {source}")
     name = source.stem
-    known = sys.modules.get(name)
-    if known is not None:
-        if Path(getattr(known, "__file__", None) or "").resolve() == source:
-            return known
-        raise error(f"cannot load '{path}': the module name '{name}' is taken by "
-                    f"{getattr(known, '__file__', None) or 'a built-in'}; rename the file")
     if not name.isidentifier():
         raise error(f"cannot load '{path}': '{source.name}' is not a module name; rename it")
+    loaded = sys.modules.get(name)
+    # another module by that name (imported, or installed) must not be shadowed
+    other = getattr(loaded, "__spec__", None) if loaded else importlib.util.find_spec(name)
+    origin = getattr(other, "origin", None)
+    if (loaded or other) and (origin is None or Path(origin).resolve() != source):
+        raise error(f"cannot load '{path}': the module name '{name}' is taken by "
+                    f"{origin or 'a built-in'}; rename the file")
+    if loaded:
+        return loaded
     _on_path(source.parent)
     spec = importlib.util.spec_from_file_location(name, source)
     module = importlib.util.module_from_spec(spec)
