@@ -6,56 +6,10 @@ how); the full-size figures are measured by ``tests/benchmarks/bench_physics.py`
 
 from __future__ import annotations
 
-import os
-
 import numpy as np
 import pytest
 
-from physswarm.core import metrics
-from physswarm.scenario import world as worlds
-from physswarm.runner.run import run
-
-SEEDS = [1, 2, 3, 4, 5]
-
-
-class Watch:
-    """Observer recording, at the end of every control step, what the checks need."""
-
-    def __init__(self):
-        self.overlap, self.nan, self.in_wall, self.shape, self.groups = [], False, 0, [], []
-        self.reached_by_main = None  # at the first step on the light: was it the largest group?
-
-    def on_step(self, snap, scene):
-        self.overlap.append(snap.extra["overlap"])
-        self.nan |= bool(np.isnan(snap.positions).any() or np.isnan(snap.potential).any())
-        p = snap.positions
-        for x0, y0, x1, y1 in scene.walls:
-            inside = (p[:, 0] > x0) & (p[:, 0] < x1) & (p[:, 1] > y0) & (p[:, 1] < y1)
-            self.in_wall += int(inside.sum())
-        self.shape.append(metrics.shape(p[snap.active])[0])
-        self.groups.append(metrics.group_sizes(snap))
-        if self.reached_by_main is None and metrics.light_reached(snap, scene):
-            self.reached_by_main = _reached_by_main(snap, scene)
-
-    def close(self):
-        pass
-
-
-def _reached_by_main(snap, scene) -> bool:
-    """Is a module on the light a member of the largest group?"""
-    label = metrics.group_labels(snap)
-    main = np.bincount(label[label >= 0]).argmax()
-    near = np.linalg.norm(snap.positions - np.asarray(scene.light), axis=1) <= scene.reach_radius
-    return bool((near & (label == main)).any())
-
-
-def _run(name, sets, seed, steps=None, stop=None):
-    """Run with the invariant checker on (about 1% of a step): none may fail."""
-    watch = Watch()
-    result = run(worlds.load(name, sets), "physics", seed=seed, steps=steps, stop_at_light=stop,
-                 observers=[watch], progress=False, check=True)
-    assert result.summary["violation"] is None, result.summary["violation"]
-    return result, watch
+from physics_runs import SEEDS, run_checked as _run
 
 
 @pytest.mark.parametrize("seed", SEEDS)
@@ -116,35 +70,6 @@ def test_a_group_of_17_reaches_the_light_as_one():
 # Reduced walls: the wall 14 cells from the start instead of 36, the light 14 cells beyond it.
 # R = 3 (33 modules) at the 5-wide opening; R = 4 (61) at the 3-wide one, where a group of 33
 # stalls in 2 of 5 seeds within 8000 steps (measured): the full-size runs are the test below.
-WALL_NEAR = ["wall_x=[62, 66]", "light_source=[48, 51]", "guard=every"]
-
-
-@pytest.mark.parametrize("world,R,steps", [("wall_gap5", 3, 4000), ("wall_gap3", 4, 6000)])
-def test_reduced_group_passes_the_wall_opening(world, R, steps):
-    reached = 0
-    for seed in SEEDS:
-        result, watch = _run(world, WALL_NEAR + [f"R={R}"], seed, steps=steps)
-        assert watch.in_wall == 0
-        if result.summary["steps_to_light"] is not None and watch.reached_by_main:
-            reached += 1
-    assert reached >= 3
-
-
-@pytest.mark.skipif(not os.environ.get("PHYSSWARM_SLOW"),
-                    reason="full size, about 8 minutes: set PHYSSWARM_SLOW=1 to run")
-@pytest.mark.parametrize("world", ["wall_gap5", "wall_gap3"])
-def test_group_passes_the_wall_opening(world):
-    """Full size (89 modules, 10,000 control steps at most): a reduced arena would change how
-    the group meets the wall, which is what this checks."""
-    reached = 0
-    for seed in SEEDS:
-        result, watch = _run(world, ["guard=every"], seed, steps=10000)
-        assert watch.in_wall == 0
-        if result.summary["steps_to_light"] is not None and watch.reached_by_main:
-            reached += 1
-    assert reached >= 3
-
-
 # A 40 x 40 lattice's area instead of 100 x 100; the unused light and wall keys must fit it.
 SMALL = ["width=40", "height=40", "start=[20, 20]", "light_source=[5, 20]", "wall_x=[1, 5]",
          "wall_gap_centre=20"]
