@@ -18,8 +18,7 @@ import importlib.util
 import sys
 import sysconfig
 from functools import lru_cache
-from importlib.metadata import (PackageNotFoundError, entry_points, packages_distributions,
-                                version)
+from importlib.metadata import PackageNotFoundError, packages_distributions, version
 from pathlib import Path
 
 from physswarm.core import registry
@@ -37,12 +36,8 @@ def code_version(controller: str = registry.DEFAULT_CONTROLLER,
     the libraries it imports; for a substrate whose runs take a file (the published program),
     of that file's content too (so a copy anywhere keys the same runs) instead of the model."""
     backend = registry.substrate(substrate)
-    backend_module = _module_of(_registered_path(substrate, registry.BUNDLED_SUBSTRATES,
-                                                 registry.SUBSTRATE_GROUP))
-    roots = [backend_module]
-    if backend.build is not None:
-        roots += [RUNNER, registry.controller_class(controller).__module__]
-    modules, libraries = closure(tuple(roots))
+    backend_module = registry.substrate_module(substrate)
+    modules, libraries = closure(_roots(controller, substrate))
     digest = hashlib.sha256()
     for name, path in modules:
         digest.update(f"{name}\n".encode())
@@ -59,16 +54,13 @@ def code_version(controller: str = registry.DEFAULT_CONTROLLER,
     return digest.hexdigest()[:16]
 
 
-def _registered_path(name: str, bundled: dict[str, str], group: str) -> str:
-    if name in bundled:
-        return bundled[name]
-    if ":" in name:
-        return name
-    return next(ep.value for ep in entry_points(group=group) if ep.name == name)
-
-
-def _module_of(path: str) -> str:
-    return path.partition(":")[0]
+def _roots(controller: str, substrate: str) -> tuple[str, ...]:
+    """The modules a run starts from: its substrate's backend and, for a substrate physswarm
+    steps itself, the runner and the controller."""
+    roots = (registry.substrate_module(substrate),)
+    if registry.substrate(substrate).build is not None:
+        roots += (RUNNER, registry.controller_class(controller).__module__)
+    return roots
 
 
 @lru_cache(maxsize=None)
@@ -103,12 +95,7 @@ def library_versions() -> dict[str, str]:
     found = {}
     for controller in registry.BUNDLED:
         for substrate in registry.known_substrates():
-            backend = registry.substrate(substrate)
-            roots = [_module_of(_registered_path(substrate, registry.BUNDLED_SUBSTRATES,
-                                                 registry.SUBSTRATE_GROUP))]
-            if backend.build is not None:
-                roots += [RUNNER, registry.controller_class(controller).__module__]
-            for entry in closure(tuple(roots))[1]:
+            for entry in closure(_roots(controller, substrate))[1]:
                 library, _, installed = entry.partition("==")
                 found[library] = installed
     return dict(sorted(found.items()))

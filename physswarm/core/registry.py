@@ -227,6 +227,13 @@ def substrate(name: str) -> Backend:
 
 
 @lru_cache(maxsize=None)
+def substrate_module(name: str) -> str:
+    """The module that defines the backend `name` stands for (its runs' code starts there)."""
+    return _path(name, BUNDLED_SUBSTRATES, SUBSTRATE_GROUP, "substrate",
+                 SubstrateError).rpartition(":")[0]
+
+
+@lru_cache(maxsize=None)
 def known_substrates() -> tuple[str, ...]:
     """The substrates a world may be run on without naming a module: bundled and entry points."""
     return (*BUNDLED_SUBSTRATES, *sorted(ep.name for ep in entry_points(group=SUBSTRATE_GROUP)
