@@ -1,7 +1,7 @@
 """The run store: every finished run, keyed by everything that determines its result.
 
 A run is a pure function of its `RunKey` (the resolved world, substrate, seed, steps, stop rule
-and a hash of the model's source code), so a run in the store is never run again, and a batch
+and a hash of the code it executes, `physswarm.batch.closure`), so a run in the store is never run again, and a batch
 that was killed resumes by asking the store what is missing. Each run lives in its own folder,
 ``STORE/runs/<digest>/`` with ``key.json``, ``summary.json`` and ``metrics.csv``, moved into
 place whole (a folder renamed into the store), so a reader never sees half a run; nothing
