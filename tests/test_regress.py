@@ -328,10 +328,11 @@ def test_the_exact_mode_names_the_first_run_metric_and_steps_of_one_changed_move
     (["record", "--substrate", "moon", "--out", "x.json"], "--substrate 'moon'"),
     (["record", "--out", "no/such/folder/x.json"], "must be a file in an existing folder"),
     (["record", "--controller", "nowhere", "--out", "x.json"], "unknown controller"),
-    (["check", "--baseline", "missing.json"], "baseline 'missing.json' cannot be read"),
-    (["check", "--baseline", "bad.json"], "baseline 'bad.json' is not JSON"),
+    (["check", "--baseline", "missing.json"], "baseline file 'missing.json' cannot be read"),
+    (["check", "--baseline", "bad.json"], "baseline file 'bad.json' is not JSON"),
     (["check", "--baseline", "other.json"], "is not a physswarm regress baseline"),
-    (["check", "--baseline", "partial.json"], "baseline 'partial.json' lacks the key 'controller'"),
+    (["check", "--baseline", "partial.json"],
+     "baseline file 'partial.json', key 'controller': missing"),
 ])
 def test_bad_input_is_one_line_and_exit_status_2(args, problem, tmp_path, monkeypatch, capsys):
     monkeypatch.chdir(tmp_path)
@@ -347,9 +348,9 @@ def test_bad_input_is_one_line_and_exit_status_2(args, problem, tmp_path, monkey
 @pytest.mark.parametrize("entry, problem", [
     ('bogus = 1', "scenario 'small-aggregate', key 'bogus': unknown key"),
     ('set = { R = 99 }', "scenario 'small-aggregate', key 'set': world key 'R' = 99"),
-    ('metrics = [{ metric = "speed", worse = "higher" }]', "key 'metrics': 'speed' is not"),
-    ('metrics = [{ metric = "active@end", worse = "up" }]', "'worse' must be one of"),
-    ('metrics = [{ metric = "active@end", worse = "lower", tolerance = -1 }]', "'tolerance'"),
+    ('metrics = [{ metric = "speed", worse = "higher" }]', "key 'metric': 'speed' is not"),
+    ('metrics = [{ metric = "active@end", worse = "up" }]', "key 'worse' = 'up': must be one of"),
+    ('metrics = [{ metric = "active@end", worse = "lower", tolerance = -1 }]', "key 'tolerance'"),
     ('substrates = ["moon"]', "key 'substrates'"),
 ])
 def test_a_malformed_suite_is_one_line_naming_the_scenario_and_the_key(entry, problem):

@@ -2,6 +2,8 @@
 wrong type anywhere is the same one-line error naming the file, the table and the key, and
 exit status 2 through the command that reads the file, never a traceback."""
 
+import re
+
 import pytest
 
 from physswarm.analysis import claims, suite, twin
@@ -96,7 +98,7 @@ def test_a_value_of_the_wrong_type_is_one_line_naming_the_file_table_and_key(
     message = str(info.value)
     place = "[defaults]" if table == "defaults" else f"{table} '"
     assert message.startswith(f"{kind} file '{path}', {place}") and "\n" not in message
-    assert f"key '{key}': must be" in message, message
+    assert re.search(f"key '{key}(\\[\\d+\\])?' = .*: must be", message), message
     assert main([str(path) if a == "FILE" else a for a in argv] + ["--store", "store"]) == 2
     err = capsys.readouterr().err
     assert err == f"physswarm: error: {message}\n"
@@ -132,3 +134,94 @@ def test_a_missing_file_is_one_line(kind, tmp_path):
     with pytest.raises(error, match=f"{kind} file '.*' cannot be read") as info:
         load(tmp_path / "nope.toml")
     assert "\n" not in str(info.value)
+
+
+# --- nonsense of the right type: refused by the loader before anything runs ---------------
+
+def _edited(kind: str, edits: dict, defaults: dict | None = None) -> str:
+    """The faultless file of `kind` with the entry's keys in `edits` set (None: removed)
+    and its [defaults] keys in `defaults` set."""
+    entry, base = KINDS[kind][:2]
+    lines = [line for line in entry.splitlines() if line.split(" =")[0] not in edits]
+    lines[1:1] = [f"{key} = {value}" for key, value in edits.items() if value is not None]
+    table = dict(line.split(" = ", 1) for line in base.splitlines())
+    table.update(defaults or {})
+    head = "".join(f"{key} = {value}\n" for key, value in table.items())
+    return f"[defaults]\n{head}\n" + "\n".join(lines) + "\n"
+
+
+TWO = "[{}, { p = 4 }]"
+#: (kind, entry edits, [defaults] edits, the key the error names): values of the right type
+#: that mean nothing (NaN, infinity, a threshold or margin out of its sense, a relation
+#: given keys it does not read, a seed count or a run length no one could mean, a name that
+#: cannot be part of a file name, a tolerance that makes a regression impossible).
+NONSENSE = [
+    *[("claims", {"than": value}, {}, "than") for value in ("nan", "inf", "-inf", "1.5", "-0.1")],
+    *[("claims", {"relation": '"equivalent"', "than": None, "metric": '"steps_to_light"',
+                  "samples": TWO, "margin": value}, {}, "margin")
+      for value in ("-0.1", "0", "nan", "inf")],
+    ("claims", {"metric": '"steps_to_light"'}, {}, "metric"),  # a rate of a number
+    ("claims", {"margin": "0.1"}, {}, "margin"),  # not read by rate_above
+    ("claims", {"relation": '"less"', "samples": TWO, "metric": '"steps_to_light"'}, {}, "than"),
+    ("claims", {"along": "[1]"}, {}, "along"),
+    ("claims", {"relation": '"increasing"', "than": None, "metric": '"steps_to_light"',
+                "samples": "[{}, { p = 4 }, { p = 8 }]", "along": "[nan, 1, 2]"}, {}, "along"),
+    *[("claims", {"id": value}, {}, "id") for value in ('"a/b"', '"../up"', '""', '" "',
+                                                         '".hidden"', '"a\\\\b"')],
+    *[("claims", {"paper": value}, {}, "paper") for value in ("[{ a = 1 }]", '["x"]', "[true]",
+                                                               "[nan]")],
+    ("claims", {"seeds": "1000000000"}, {}, "seeds"),
+    ("claims", {}, {"seeds": "100000000"}, "seeds"),
+    ("claims", {"steps": "100000000"}, {}, "steps"),
+    ("claims", {"series": '"step"'}, {}, "series"),
+    ("claims", {"samples": "[{ metric = 3 }]"}, {}, "metric"),
+    *[("suite", {"metrics": f'[{{ metric = "{metric}", worse = "{worse}", tolerance = {value} }}]'},
+       {}, "tolerance") for metric, worse, value in [
+        ("moves_per_step", "lower", "nan"), ("moves_per_step", "higher", "inf"),
+        ("reached_light", "lower", "1.5"), ("reached_light", "higher", "1"),
+        ("moves_per_step", "lower", "1")]],
+    ("suite", {}, {"tolerance": "inf"}, "tolerance"),
+    ("suite", {}, {"seeds": "1000000000"}, "seeds"),
+    ("suite", {"steps": "100000000"}, {}, "steps"),
+    ("suite", {"id": '""'}, {}, "id"),
+    ("suite", {"metrics": '[{ metric = "moves_per_step", worse = ["lower"] }]'}, {}, "worse"),
+    ("suite", {"metrics": '[{ metric = "moves_per_step", worse = "lower", tolerance = "0.1" }]'},
+     {}, "tolerance"),
+    ("rows", {}, {"seeds": "1000000000"}, "seeds"),
+    ("rows", {}, {"steps_tolerance": "inf"}, "steps_tolerance"),
+    ("rows", {"name": '""'}, {}, "name"),
+    ("rows", {}, {"ablation": '["a", "a"]'}, "ablation"),
+]
+
+
+@pytest.mark.parametrize("kind, edits, defaults, key", NONSENSE)
+def test_nonsense_is_one_line_naming_the_file_entry_and_key_before_anything_runs(
+        kind, edits, defaults, key, tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    path = tmp_path / f"{kind}.toml"
+    path.write_text(_edited(kind, edits, defaults))
+    _, _, load, error, argv = KINDS[kind]
+    with pytest.raises(error) as info:
+        load(path)
+    message = str(info.value)
+    assert message.startswith(f"{kind} file '{path}', ") and "\n" not in message
+    assert re.search(rf"key '{key}(\[\d+\])?'", message), message
+    assert main([str(path) if a == "FILE" else a for a in argv] + ["--store", "store"]) == 2
+    assert capsys.readouterr().err == f"physswarm: error: {message}\n"
+    assert not (tmp_path / "store").exists()
+
+
+def test_a_claim_given_seeds_nowhere_says_they_are_missing(tmp_path):
+    path = tmp_path / "claims.toml"
+    path.write_text(_edited("claims", {"seeds": None}))
+    with pytest.raises(claims.ClaimError, match="key 'seeds': missing"):
+        claims.load(path)
+
+
+def test_a_quick_battery_without_a_quick_claim_is_one_line(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "claims.toml").write_text(CLAIMS)
+    assert main(["validate", "--claims", "claims.toml", "--quick", "--out", "report",
+                 "--store", "store"]) == 2
+    assert "no claim of 'claims.toml' is quick" in capsys.readouterr().err
+    assert not (tmp_path / "store").exists()

@@ -29,19 +29,23 @@ DERIVED = {
     "reached_as_one_group": lambda s: s["steps_to_light"] is not None and s["large_groups_final"] == 1,
     "splits": lambda s: s["large_groups_final"] >= 2,
 }
-_DEFAULT_FIELDS = {key: specfile.whole(1) for key in ("seeds", "quick_seeds", "min_seeds", "steps")}
+_DEFAULT_FIELDS = {**{key: specfile.seeds() for key in ("seeds", "quick_seeds", "min_seeds")},
+                   "steps": specfile.key_field(worlds.RUN_KEYS["steps"])}
 _CLAIM_FIELDS = {
-    **_DEFAULT_FIELDS,
-    **{key: specfile.string(required=True) for key in ("id", "source", "text", "world",
-                                                        "relation")},
-    "samples": specfile.Field((list,), "a list of tables of world keys", required=True,
-                              check=lambda v: all(isinstance(s, dict) for s in v)),
+    **_DEFAULT_FIELDS, "id": specfile.name(required=True),
+    **{key: specfile.string(required=True) for key in ("source", "text", "world", "relation")},
+    "samples": specfile.listing(specfile.world_keys(), "a list of tables of world keys",
+                                required=True),
     "set": specfile.world_keys(), "metric": specfile.string(), "series": specfile.string(),
-    "paper": specfile.Field((list,), "a list of one value per sample"),
-    "along": specfile.Field((list,), "a list of one number per sample"),
-    "than": specfile.number(), "margin": specfile.number(), "quick": specfile.flag(),
+    "paper": specfile.listing(specfile.number(), "a list of one number per sample"),
+    "along": specfile.listing(specfile.number(), "a list of one number per sample"),
+    "than": specfile.number(), "margin": specfile.number(0, above=True),
+    "quick": specfile.flag(),
     "panel": specfile.Field((int,), "a step the runs reach", check=lambda v: v >= 0),
 }
+#: The keys only some relations read: given to another, a claim means something it does not.
+_READ_BY = {"than": ("above", "below", "rate_above"), "margin": ("equivalent",),
+            "along": ("increasing", "decreasing")}
 
 
 class ClaimError(ValueError):
@@ -143,56 +147,60 @@ def _claim(spec: specfile.SpecFile, entry, defaults: dict, index: int) -> Claim:
     def fail(key: str, problem: str):
         spec.fail(where, key, problem)
 
-    spec.check(entry, _CLAIM_FIELDS, where)
-    relation = entry["relation"]
-    if relation not in RELATIONS:
-        fail("relation", f"{relation!r} is not one of {', '.join(RELATIONS)}")
-    samples = entry["samples"]
-    fewest, most = RELATIONS[relation]
-    if not fewest <= len(samples) <= most:
-        fail("samples", f"relation '{relation}' compares {fewest}"
-                        f"{'' if fewest == most else f'..{most}'} samples, not {len(samples)}")
-
     def given(key: str):
         value = entry.get(key, defaults.get(key))
         if value is None:
             fail(key, "missing (give it for the claim or in [defaults])")
         return value
 
-    def needed(key: str, needs: bool) -> float | None:
-        if key not in entry:
-            if needs:
-                fail(key, f"relation '{relation}' needs it")
-            return None
-        return float(entry[key])
-
-    than = needed("than", relation in ("above", "below", "rate_above"))
-    margin = needed("margin", relation == "equivalent")
-    along = entry.get("along")
-    if relation in ("increasing", "decreasing"):
-        if not (isinstance(along, list) and len(along) == len(samples)
-                and all(isinstance(v, (int, float)) for v in along)):
-            fail("along", "must give one number per sample")
-    paper = entry.get("paper")
-    if paper is not None and len(paper) != len(samples):
-        fail("paper", "must give one value per sample")
+    spec.check(entry, _CLAIM_FIELDS, where)
+    relation = entry["relation"]
+    _check_relation(entry, fail)
     base = entry.get("set", {})
     steps = given("steps") if "steps" in entry or "steps" in defaults else None
-    built = [_sample(entry, sample, base, fail) for sample in samples]
+    built = [_sample(entry, sample, base, fail) for sample in entry["samples"]]
+    if relation == "rate_above" and any(s.metric not in DERIVED for s in built):
+        fail("metric", f"relation 'rate_above' counts the seeds where a yes/no metric holds "
+                       f"({', '.join(DERIVED)}), not {built[0].metric!r}")
     seeds, quick_seeds, min_seeds = given("seeds"), given("quick_seeds"), given("min_seeds")
     panel = entry.get("panel")
     if panel is not None and panel > min(steps or s.world.steps for s in built):
         fail("panel", "must be a step the runs reach")
     series = entry.get("series")
-    if series is not None and series not in COLUMNS:
+    if series is not None and series not in COLUMNS[1:]:
         fail("series", f"{series!r} is not a metrics column ({', '.join(COLUMNS[1:])})")
+    paper, along = entry.get("paper"), entry.get("along")
     return Claim(id=name, source=entry["source"], text=entry["text"], relation=relation,
                  samples=tuple(built), steps=steps, seeds=seeds, quick_seeds=quick_seeds,
                  min_seeds=min_seeds, quick=entry.get("quick", False),
                  paper=None if paper is None else tuple(paper),
                  along=None if along is None else tuple(float(v) for v in along),
-                 than=than, margin=margin, world_name=entry["world"], panel=panel,
-                 series=series)
+                 than=None if "than" not in entry else float(entry["than"]),
+                 margin=None if "margin" not in entry else float(entry["margin"]),
+                 world_name=entry["world"], panel=panel, series=series)
+
+
+def _check_relation(entry: dict, fail) -> None:
+    """The claim's relation is known, compares as many samples as it has, and is given the
+    keys it reads (`than`, `margin`, `along`) and no others; `along` and `paper` give one
+    number per sample; a success rate is compared with a share."""
+    relation, samples = entry["relation"], entry["samples"]
+    if relation not in RELATIONS:
+        fail("relation", f"{relation!r} is not one of {', '.join(RELATIONS)}")
+    fewest, most = RELATIONS[relation]
+    if not fewest <= len(samples) <= most:
+        fail("samples", f"relation '{relation}' compares {fewest}"
+                        f"{'' if fewest == most else f'..{most}'} samples, not {len(samples)}")
+    for key, readers in _READ_BY.items():
+        if (key in entry) != (relation in readers):
+            fail(key, f"relation '{relation}' needs it" if relation in readers else
+                 f"relation '{relation}' does not read it (only {', '.join(readers)} do)")
+    for key in ("along", "paper"):
+        if key in entry and len(entry[key]) != len(samples):
+            fail(key, f"must give one number per sample ({len(samples)})")
+    if relation == "rate_above" and not 0 <= entry["than"] < 1:
+        fail("than", f"{entry['than']:g} must be a share, 0 <= than < 1 (of the seeds "
+                     f"where the metric holds)")
 
 
 def _sample(entry: dict, sample: dict, base: dict, fail) -> Sample:
@@ -201,7 +209,8 @@ def _sample(entry: dict, sample: dict, base: dict, fail) -> Sample:
     keys = {k: v for k, v in {**base, **sample}.items() if k != "metric"}
     metric = sample.get("metric", entry.get("metric"))
     if not isinstance(metric, str):
-        fail("metric", "missing (give it for the claim or for each sample)")
+        fail("metric", "missing (give it for the claim or for each sample)" if metric is None
+             else f"must be a string, not {specfile.shown(metric)}")
     check_metric(metric, fail)
     try:
         world = worlds.load(entry["world"], [f"{k}={worlds.toml_value(v)}" for k, v in keys.items()])
@@ -216,6 +225,10 @@ _SUMMARY_METRICS = {"steps_to_light", "steps_run", "shape_index_mean", "shape_ra
                     "active_final", "dormant_final", "groups_final", "large_groups_final",
                     "small_groups_final", "moves_per_step", "moves_started_per_step",
                     "potential_rho_final", "neighbours_final"}
+
+
+#: The metrics that can be negative (the others are counts, steps, shares and distances).
+SIGNED = frozenset({"potential_rho_final"})
 
 
 def check_metric(metric: str, fail) -> None:

@@ -27,6 +27,9 @@ import numpy as np
 import physswarm
 from physswarm.analysis import suite as suites
 from physswarm.analysis import verdicts
+from physswarm.core import specfile
+from physswarm.core.specfile import Field
+from physswarm.scenario import world as worlds
 from physswarm.analysis.claims import metric_value
 from physswarm.batch.executor import Executor, execute
 from physswarm.core.files import write_atomic
@@ -162,27 +165,84 @@ def _baseline_json(baseline: dict) -> str:
     return "\n".join(lines) + "\n"
 
 
-_BASELINE_KEYS = ("controller", "recorded", "record_command", "suite", "seeds", "check_seeds",
-                  "digest_every", "substrates", "scenarios")
+_SEED_LIST = specfile.listing(specfile.whole(0, most=specfile.LARGEST_SEED),
+                              "a list of distinct seeds", required=True, empty=False,
+                              distinct=True)
+_RUN_FIELDS = {
+    "code": specfile.string(required=True),
+    "values": specfile.mapping(specfile.listing(specfile.number(), "a list of numbers"),
+                               "a table of each metric's values", required=True),
+    "digests": specfile.listing(specfile.listing(specfile.string(), "a list of digests"),
+                                "a list of each seed's digests", required=True),
+}
+_SCENARIO_FIELDS = {
+    "id": specfile.name(required=True),
+    "steps": specfile.key_field(worlds.RUN_KEYS["steps"], required=True),
+    "params": Field((dict,), "a table of world keys", required=True),
+    "runs": specfile.mapping(specfile.table(_RUN_FIELDS, "a table"),
+                             "a table of runs by substrate", required=True),
+}
+_BASELINE_FIELDS = {
+    "format": Field((int,), f"{FORMAT}", required=True, check=lambda v: v == FORMAT),
+    **{key: specfile.string(required=True) for key in ("controller", "recorded",
+                                                       "record_command")},
+    "physswarm": specfile.string(),
+    "suite": specfile.table({key: specfile.string(required=True)
+                             for key in ("name", "path", "text")},
+                            "a table { name, path, text }", required=True),
+    "seeds": _SEED_LIST, "check_seeds": _SEED_LIST,
+    "digest_every": specfile.whole(1, required=True),
+    "substrates": specfile.listing(specfile.string(), "a list of distinct substrates",
+                                   required=True, empty=False, distinct=True),
+    "scenarios": specfile.listing(specfile.table(_SCENARIO_FIELDS, "a table"),
+                                  "a list of scenario tables", required=True, empty=False),
+}
 
 
 def read_baseline(path: Path | str) -> dict:
-    path = Path(path)
-    try:
-        baseline = json.loads(path.read_text())
-    except (OSError, UnicodeDecodeError) as exc:
-        raise BaselineError(f"baseline '{path}' cannot be read: "
-                            f"{getattr(exc, 'strerror', None) or exc}") from None
-    except ValueError as exc:
-        raise BaselineError(f"baseline '{path}' is not JSON: {exc}") from None
-    if not isinstance(baseline, dict) or baseline.get("format") != FORMAT:
-        raise BaselineError(f"baseline '{path}' is not a physswarm regress baseline of format "
-                            f"{FORMAT} (record one with 'physswarm regress record')")
-    missing = [key for key in _BASELINE_KEYS if key not in baseline]
-    if missing:
-        raise BaselineError(f"baseline '{path}' lacks the key '{missing[0]}'")
+    """The baseline at `path`, checked against its schema and its own suite before anything
+    runs: an edited or foreign file is a one-line `BaselineError` naming the entry and key."""
+    spec = specfile.SpecFile("baseline", str(path), BaselineError, "JSON")
+    baseline = spec.json(spec.read(Path(path)), _BASELINE_FIELDS,
+                         f"a physswarm regress baseline of format {FORMAT} (record one with "
+                         f"'physswarm regress record')",
+                         recognise=lambda data: data.get("format") == FORMAT)
+    _check_runs(spec, baseline)
     baseline["path"] = str(path)
     return baseline
+
+
+def _check_runs(spec: specfile.SpecFile, baseline: dict) -> None:
+    """The baseline's runs are its suite's: every scenario in the suite, on the baseline's
+    substrates, with every metric of it, one value and one list of digests per seed; its
+    check seeds as many as its seeds, and others."""
+    seeds, check = baseline["seeds"], baseline["check_seeds"]
+    if len(check) != len(seeds) or set(check) & set(seeds):
+        spec.fail("", "check_seeds", f"must be {len(seeds)} seeds, none of them a recorded "
+                                     f"seed", check)
+    try:
+        suite = _suite_of(baseline)
+    except suites.SuiteError as exc:
+        spec.fail("", "suite", f"does not load: {exc}")
+    scenarios = {sc.id: sc for sc in suite.scenarios}
+    ids = [entry["id"] for entry in baseline["scenarios"]]
+    for entry in baseline["scenarios"]:
+        where = f"scenarios '{entry['id']}'"
+        if entry["id"] not in scenarios or ids.count(entry["id"]) > 1:
+            spec.fail(where, "id", f"must name a scenario of its suite '{suite.path}', once")
+        metrics = sorted(m.name for m in scenarios[entry["id"]].metrics)
+        for substrate, run in entry["runs"].items():
+            inner = f"{where}, runs '{substrate}'"
+            if substrate not in baseline["substrates"]:
+                spec.fail(f"{where}, runs", substrate, f"is not one of the baseline's "
+                                                      f"substrates ({', '.join(baseline['substrates'])})")
+            if sorted(run["values"]) != metrics:
+                spec.fail(inner, "values", f"must give the scenario's metrics "
+                                           f"({', '.join(metrics)})", sorted(run["values"]))
+            for key, lists in [("digests", run["digests"]), *(
+                    (f"values.{m}", v) for m, v in run["values"].items())]:
+                if len(lists) != len(seeds):
+                    spec.fail(inner, key, f"must give one per seed ({len(seeds)})", lists)
 
 
 @dataclass(frozen=True)

@@ -13,12 +13,12 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Callable, NoReturn
+from typing import NoReturn
 
 from physswarm.core import specfile
 from physswarm.core.bundled import bundled
 from physswarm.scenario import world as worlds
-from physswarm.analysis.claims import DERIVED, check_metric
+from physswarm.analysis.claims import DERIVED, SIGNED, check_metric
 from physswarm.runner.run import SUBSTRATES
 from physswarm.batch.store import RunKey
 
@@ -29,20 +29,25 @@ _SUBSTRATES = specfile.Field(
     (list,), f"a list of distinct substrates ({', '.join(SUBSTRATES)})",
     check=lambda v: bool(v) and all(s in SUBSTRATES for s in v) and len(set(v)) == len(v))
 _DEFAULT_FIELDS = {
-    "seeds": specfile.whole(2, required=True),
+    "seeds": specfile.seeds(2, required=True),
     "alpha": specfile.Field((int, float), "a number between 0 and 1", required=True,
                             check=lambda v: 0 < v < 1),
     "tolerance": specfile.number(0), "substrates": _SUBSTRATES,
 }
-_SCENARIO_FIELDS = {
-    "id": specfile.string(required=True), "text": specfile.string(),
-    "world": specfile.string(required=True), "set": specfile.world_keys(),
-    "steps": specfile.whole(1, required=True), "substrates": _SUBSTRATES,
-    "metrics": specfile.Field((list,), "a list of tables { metric, worse, tolerance }",
-                              required=True,
-                              check=lambda v: bool(v) and all(isinstance(m, dict) for m in v)),
+_METRIC_FIELDS = {
+    "metric": specfile.string(required=True),
+    "worse": specfile.Field((str,), f"one of {', '.join(WORSE)}", True, lambda v: v in WORSE),
+    "tolerance": specfile.number(0),
 }
-_METRIC_KEYS = {"metric", "worse", "tolerance"}
+_SCENARIO_FIELDS = {
+    "id": specfile.name(required=True), "text": specfile.string(),
+    "world": specfile.string(required=True), "set": specfile.world_keys(),
+    "steps": specfile.key_field(worlds.RUN_KEYS["steps"], required=True),
+    "substrates": _SUBSTRATES,
+    "metrics": specfile.listing(specfile.table(_METRIC_FIELDS, "a table"),
+                                "a list of tables { metric, worse, tolerance }",
+                                required=True, empty=False, named_by="metric"),
+}
 
 
 class SuiteError(ValueError):
@@ -140,7 +145,8 @@ def _scenario(spec: specfile.SpecFile, entry, defaults: dict, index: int) -> Sce
     substrates = entry.get("substrates", defaults.get("substrates", list(SUBSTRATES)))
     scenario = Scenario(id=name, text=entry.get("text", ""), world_name=entry["world"],
                         set_keys=set_keys, steps=entry["steps"], substrates=tuple(substrates),
-                        metrics=tuple(_metric(m, defaults, fail) for m in entry["metrics"]))
+                        metrics=tuple(_metric(spec, f"scenario '{name}'", m, defaults)
+                                      for m in entry["metrics"]))
     names = [m.name for m in scenario.metrics]
     if len(set(names)) != len(names):
         fail("metrics", "a metric is listed twice")
@@ -151,18 +157,21 @@ def _scenario(spec: specfile.SpecFile, entry, defaults: dict, index: int) -> Sce
     return scenario
 
 
-def _metric(entry: dict, defaults: dict, fail: Callable[[str, str], NoReturn]) -> Metric:
-    for key in entry:
-        if key not in _METRIC_KEYS:
-            fail("metrics", f"unknown key '{key}' in a metric")
-    metric = entry.get("metric")
-    if not isinstance(metric, str):
-        fail("metrics", "a metric lacks its name ('metric')")
-    check_metric(metric, lambda key, problem: fail("metrics", problem))
-    worse = entry.get("worse")
-    if worse not in WORSE:
-        fail("metrics", f"metric '{metric}': 'worse' must be one of {', '.join(WORSE)}")
+def _metric(spec: specfile.SpecFile, where: str, entry: dict, defaults: dict) -> Metric:
+    """One metric of the scenario at `where` (its table checked by the loader): a value
+    `metric_value` reads, and a tolerance a change can exceed on the worse side."""
+    metric = entry["metric"]
+    inner = f"{where}, metrics '{metric}'"
+    check_metric(metric, lambda key, problem: spec.fail(inner, key, problem))
     tolerance = entry.get("tolerance", defaults.get("tolerance"))
-    if not isinstance(tolerance, (int, float)) or isinstance(tolerance, bool) or tolerance < 0:
-        fail("metrics", f"metric '{metric}': 'tolerance' must be a number >= 0")
-    return Metric(metric, worse, float(tolerance))
+    if tolerance is None:
+        spec.fail(inner, "tolerance", "missing (give it for the metric or in [defaults])")
+    # a share moves by at most 1, and a median that cannot be negative falls by at most all
+    # of it: a tolerance of that much would make a regression impossible
+    bounded = metric in DERIVED or (entry["worse"] == "lower" and metric not in SIGNED)
+    if bounded and tolerance >= 1:
+        what = ("a share of runs changes" if metric in DERIVED
+                else "the median of a metric that cannot be negative falls")
+        spec.fail(inner, "tolerance", f"must be below 1 ({what} by at most 1, so no change "
+                                      f"would be a regression)", tolerance)
+    return Metric(metric, entry["worse"], float(tolerance))

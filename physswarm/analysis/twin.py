@@ -36,12 +36,11 @@ from physswarm.core.files import write_atomic
 from physswarm.batch.store import RunKey, Store
 
 _DEFAULT_FIELDS = {
-    "seeds": specfile.whole(1), "steps_tolerance": specfile.number(0),
+    "seeds": specfile.seeds(), "steps_tolerance": specfile.number(0),
     "shape_tolerance": specfile.number(0),
-    "ablation": specfile.Field((list,), "a list of row names",
-                               check=lambda v: all(isinstance(n, str) for n in v)),
+    "ablation": specfile.listing(specfile.string(), "a list of row names", distinct=True),
 }
-_ROW_FIELDS = {"name": specfile.string(), "world": specfile.string(required=True),
+_ROW_FIELDS = {"name": specfile.name(), "world": specfile.string(required=True),
                "set": specfile.world_keys()}
 #: The lattice side of every row: the program's behaviours, all on.
 TWIN = ('compat="program"',)

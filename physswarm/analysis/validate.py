@@ -21,6 +21,8 @@ import numpy as np
 
 from physswarm.analysis import claims as claimlib
 from physswarm.analysis import verdicts
+from physswarm.core import specfile
+from physswarm.runner.run import SUBSTRATES
 from physswarm.scenario import world as worlds
 from physswarm.batch.executor import Executor, Media, execute
 from physswarm.core.files import write_atomic
@@ -45,7 +47,11 @@ class Battery:
 
     def check(self) -> None:
         """A malformed claims file, or a claim that cannot run on one of the substrates (a
-        lattice-only key on disks), is a one-line `ClaimError` before anything runs."""
+        lattice-only key on disks), or a quick battery of a file without a quick claim, is a
+        one-line `ClaimError` before anything runs."""
+        if not self.claims():
+            raise claimlib.ClaimError(f"no claim of '{self.claims_path}' is quick (quick = "
+                                      f"true): run it without --quick")
         for claim in self.claims():
             for sample in claim.samples:
                 for substrate in self.substrates:
@@ -101,16 +107,34 @@ def run_battery(battery: Battery, store: Store, executor: Executor,
     return elapsed
 
 
+_BATTERY_FIELDS = {
+    "claims_text": specfile.string(required=True), "claims_path": specfile.string(required=True),
+    "substrates": specfile.listing(
+        specfile.Field((str,), f"a substrate physswarm runs ({', '.join(SUBSTRATES)})",
+                       check=lambda v: v in SUBSTRATES),
+        "a list of distinct substrates", required=True, empty=False, distinct=True),
+    "quick": specfile.flag(required=True),
+    "seeds": specfile.Field((int, type(None)), f"null (each claim's own) or a whole number "
+                                               f"1..{specfile.MOST_SEEDS}", required=True,
+                            check=lambda v: v is None or 1 <= v <= specfile.MOST_SEEDS),
+    "command": specfile.string(required=True), "finished": specfile.string(required=True),
+    "seconds": specfile.number(0, required=True),
+}
+
+
 def recorded_battery(store: Store) -> tuple[Battery, dict]:
-    """The battery last run into `store`, and its record (command, time taken)."""
+    """The battery last run into `store`, and its record (command, time taken), checked
+    against its schema and its claims file before anything is written."""
     path = store.root / BATTERY_FILE
-    try:
-        record = json.loads(path.read_text())
-    except (OSError, ValueError):
+    if not path.is_file():
         raise claimlib.ClaimError(f"no validation battery recorded in '{store.root}' "
-                                  f"(run 'physswarm validate --store {store.root}' first)") from None
+                                  f"(run 'physswarm validate --store {store.root}' first)")
+    spec = specfile.SpecFile("battery", str(path), claimlib.ClaimError, "JSON")
+    record = spec.json(spec.read(path), _BATTERY_FIELDS, "a validation battery's record",
+                       recognise=lambda data: "claims_text" in data)
     battery = Battery(record["claims_text"], record["claims_path"], tuple(record["substrates"]),
                       record["quick"], record["seeds"])
+    battery.check()
     return battery, record
 
 

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
@@ -18,7 +19,7 @@ from typing import Any, Callable, Collection
 
 import numpy as np
 
-from physswarm.core import registry
+from physswarm.core import registry, specfile
 from physswarm.core.bundled import bundled
 from physswarm.core.geometry import SQRT3_2, hex_centre
 from physswarm.hardware import imperfect as hardware
@@ -210,6 +211,15 @@ def _kind_name(kind) -> str:
     return " or ".join(dict.fromkeys(names[k] for k in kinds))
 
 
+def _within(spec: Key, key: str, value: Any) -> bool:
+    """Does `value` pass the check of `spec` (a plug-in's check that raises is its error)?"""
+    try:
+        return bool(spec.check(value))
+    except Exception as exc:
+        raise WorldError(f"world key '{key}' = {value!r}: its check raised "
+                         f"{type(exc).__name__}: {exc} (must be {spec.allowed})") from None
+
+
 def _check_cell(params: dict, key: str) -> None:
     w, h = params["width"], params["height"]
     if not _int_pair(1, max(w, h))(params[key]) or not (
@@ -277,7 +287,7 @@ def validate(raw: dict, name: str = "world", overridden: Collection[str] = ()) -
                              f"must be {_kind_name(spec.kind)} ({spec.allowed})")
         if isinstance(value, float) and not math.isfinite(value):
             raise WorldError(f"world key '{key}' = {value!r} is out of range: must be {spec.allowed}")
-        if not spec.check(value):
+        if not _within(spec, key, value):
             raise WorldError(f"world key '{key}' = {value!r} is out of range: must be {spec.allowed}")
         if key in keys:
             params[key] = float(value) if spec.kind == (int, float) else value
@@ -313,17 +323,23 @@ def load(name_or_path: str, overrides: list[str] | tuple = (), file_keys: dict |
     `file_keys` are taken as written in the world file (a key only another bundled controller
     reads is left out), as a regression suite's scenarios set them for any controller."""
     path = resolve_path(name_or_path)
-    try:
-        with open(path, "rb") as fh:
-            raw = tomllib.load(fh)
-    except tomllib.TOMLDecodeError as exc:
-        raise WorldError(f"world file '{path}' is not valid TOML: {exc}") from None
-    except UnicodeDecodeError:
-        raise WorldError(f"world file '{path}' is not a TOML text file (not UTF-8)") from None
+    spec = specfile.SpecFile("world", str(path), WorldError)
+    raw = spec.toml(spec.read(path))
+    written = set(raw) - set(file_keys or {})
     raw.update(file_keys or {})
     overridden = []
     for text in overrides:
         key, value = parse_override(text)
         raw[key] = value
         overridden.append(key)
-    return validate(raw, name=path.stem, overridden=overridden)
+    try:
+        return validate(raw, name=path.stem, overridden=overridden)
+    except WorldError as exc:
+        named = _NAMED_KEY.search(str(exc))
+        if named and named[1] in written - set(overridden):  # the file's own value
+            raise WorldError(f"world file '{path}': {exc}") from None
+        raise
+
+
+#: The first key a `WorldError` names.
+_NAMED_KEY = re.compile(r"world keys? '(\w+)'")
