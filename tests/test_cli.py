@@ -113,3 +113,72 @@ def test_the_help_loads_no_simulation_or_analysis():
              "physswarm.batch.executor", "physswarm.substrates.physics.substrate",
              "physswarm.substrates.lattice.substrate"}
     assert not heavy & loaded
+
+
+SWEEP = ["sweep", "aggregate", "--grid", "R=1", "--seeds", "0", "--steps", "2", "--substrate",
+         "lattice", "--out", "s.csv"]
+ROBUSTNESS = ["robustness", "--imperfection", "skip_rate", "--levels", "0.1", "--world",
+              "aggregate", "--substrate", "lattice", "--seeds", "0", "--steps", "2", "--out",
+              "rob"]
+RUN = ["run", "aggregate", "--substrate", "lattice", "--steps", "2", "--quiet", "--out", "o"]
+
+
+def _with(base: list[str], *more: str, dropping: str | None = None) -> list[str]:
+    """`base` with `more` options, less the option `dropping` and its value."""
+    if dropping is not None:
+        at = base.index(dropping)
+        base = base[:at] + base[at + 2:]
+    return [*base, *more]
+
+
+#: (command line, what the one-line error names): a single-value option given twice, a world
+#: key given by two options, seeds and lists no one could mean, scheduler addresses that are
+#: not addresses.
+CONFLICTS = [
+    (_with(RUN, "--seed", "1", "--seed", "2"), "--seed"),
+    (_with(RUN, "--out", "o2"), "--out"),
+    (_with(RUN, "--steps", "3"), "--steps"),
+    (_with(SWEEP, "--substrate", "physics"), "--substrate"),
+    (_with(ROBUSTNESS, "--levels", "0.2"), "--levels"),
+    (["validate", "--claims", "paper", "--claims", "program", "--out", "rep"], "--claims"),
+    (_with(RUN, "--set", "R=1", "--set", "R=2"), "--set R="),
+    (_with(RUN, "--set", "steps=3"), "'steps'"),
+    (_with(RUN, "--set", 'controller="baseline"', "--controller", "turing"), "'controller'"),
+    (_with(SWEEP, "--set", "steps=3"), "'steps'"),
+    (_with(SWEEP, "--set", "R=2"), "'R'"),
+    (["program", "p.js", "light", "--set", "p=1", "--grid", "p=2,3", "--out", "s.csv"], "'p'"),
+    (_with(ROBUSTNESS, "--set", "skip_rate=0.5"), "skip_rate"),
+    *[(_with(SWEEP, "--seeds", seeds, dropping="--seeds"), "--seeds")
+      for seeds in ("0-1000000000000", "1,1", "4294967296", "3-1", "0-10000")],
+    (_with(RUN, "--seed", "4294967296"), "--seed"),
+    (_with(SWEEP, "--grid", "p=1,1"), "--grid"),
+    (_with(SWEEP, "--substrate", "lattice,lattice", dropping="--substrate"), "--substrate"),
+    (_with(ROBUSTNESS, "--world", "aggregate,aggregate", dropping="--world"), "--world"),
+    (_with(ROBUSTNESS, "--imperfection", "skip_rate,skip_rate", dropping="--imperfection"),
+     "--imperfection"),
+    *[(_with(SWEEP, "--scheduler", address), "--scheduler")
+      for address in ("", "not an address", "tcp://localhost:99999", "foo://host:8786",
+                      "tcp://:8786", "tcp://host:port")],
+]
+
+
+@pytest.mark.parametrize("argv, named", CONFLICTS)
+def test_options_that_contradict_or_mean_nothing_are_one_line_before_anything_runs(
+        argv, named, tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    try:
+        status = cli.main([*argv, "--store", "store"] if argv[0] != "run" else argv)
+    except SystemExit as exc:  # argparse's own errors
+        status = exc.code
+    assert status == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and named in err, err
+    assert not any(tmp_path.iterdir())  # no store, no output
+
+
+def test_a_scheduler_address_dask_takes_is_accepted():
+    from physswarm.batch.executor import address_problem
+
+    for address in ("tcp://127.0.0.1:8786", "host:8786", "tls://h.example:1", "tcp://[::1]:8786",
+                    "inproc://10.0.0.1/1234/1", "tcp://scheduler"):
+        assert address_problem(address) is None, address

@@ -75,6 +75,8 @@ BREAK_COLUMNS = ("imperfection", "world", "substrate", "claim", "holds_to", "bre
 def parse_imperfections(text: str) -> list[str]:
     """``msg_success_rate,failure_rate`` -> the hardware keys named (each checked)."""
     names = [name.strip() for name in text.split(",")]
+    if twice := [name for name in names if names.count(name) > 1]:
+        raise worlds.WorldError(f"--imperfection '{text}' names '{twice[0]}' twice")
     for name in names:
         if name not in DEFAULT_LEVELS:
             raise worlds.WorldError(f"--imperfection '{name}' is not one of "
@@ -111,6 +113,11 @@ def plan(imperfection: str, levels: list, world_names, substrates, seeds,
          caps: dict[str, int] = DEFAULT_CAPS, overrides=()) -> dict[tuple[str, object], list[RunKey]]:
     """(world, level) -> the run keys of every substrate and seed, each run capped at the
     world's cap in `caps` (see `parse_caps`), or at its own steps if fewer."""
+    if imperfection in [worlds.parse_override(text)[0] for text in overrides]:
+        raise worlds.WorldError(f"--set {imperfection}=... and --imperfection {imperfection}: "
+                                f"the sweep sets it at each level; give it in one of them")
+    if twice := [name for name in world_names if list(world_names).count(name) > 1]:
+        raise worlds.WorldError(f"--world names '{twice[0]}' twice")
     keys = {}
     for name in world_names:
         steps = min(caps.get(name, caps[""]), worlds.load(name, overrides).steps)

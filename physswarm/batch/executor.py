@@ -10,6 +10,7 @@ finished so far, so starting it again runs only what is missing.
 
 from __future__ import annotations
 
+import importlib.util
 import json
 import multiprocessing
 import os
@@ -50,6 +51,40 @@ class Executor:
     @property
     def processes(self) -> int:
         return self.workers or os.cpu_count() or 1
+
+    def problem(self) -> str | None:
+        """Why runs cannot go where this executor sends them, in one line (None if they can):
+        a scheduler address no one could mean, or no Dask to reach it with."""
+        if self.scheduler is None:
+            return None
+        if (problem := address_problem(self.scheduler)) is not None:
+            return f"--scheduler '{self.scheduler}': {problem}"
+        if importlib.util.find_spec("distributed") is None:
+            return "--scheduler needs Dask: pip install \"physswarm[cluster]\""
+        return None
+
+
+#: The protocols a Dask scheduler address may name (Dask's own; tcp when none is given).
+SCHEDULER_PROTOCOLS = ("tcp", "tls", "ucx", "ws", "wss", "inproc")
+
+
+def address_problem(address: str) -> str | None:
+    """What is wrong with a Dask scheduler address (``tcp://host:8786``, ``host:8786``), in
+    a few words; None if nothing is."""
+    protocol, sep, rest = address.partition("://")
+    if not sep:
+        protocol, rest = "tcp", address
+    if protocol not in SCHEDULER_PROTOCOLS:
+        return f"the protocol must be one of {', '.join(SCHEDULER_PROTOCOLS)}"
+    if protocol == "inproc":
+        return None if rest else "an inproc address names its process"
+    host, colon, port = rest.rpartition(":") if ":" in rest else (rest, "", "")
+    host = host.strip("[]")  # an IPv6 host
+    if not host or any(c.isspace() or c in "/?#@" for c in host):
+        return "give a host and a port, e.g. tcp://host:8786"
+    if colon and not (port.isdigit() and 1 <= int(port) <= 65535):
+        return f"the port must be a number 1..65535, not '{port}'"
+    return None
 
 
 class BatchInterrupted(Exception):
@@ -115,7 +150,9 @@ def _cost(key: RunKey) -> float:
 
 
 def _results(todo: list[RunKey], executor: Executor, media) -> Iterator[tuple[RunKey, tuple]]:
-    if executor.scheduler:
+    if executor.scheduler is not None:
+        if (problem := executor.problem()) is not None:
+            raise ValueError(problem)
         yield from _on_dask(todo, executor.scheduler, media)
     elif executor.processes == 1:
         for key in todo:
@@ -148,11 +185,7 @@ def _on_local_pool(todo, processes: int, media):
 
 
 def _on_dask(todo, address: str, media):
-    try:
-        from dask.distributed import Client, as_completed
-    except ImportError:
-        raise SystemExit("physswarm: error: --scheduler needs Dask: "
-                         "pip install \"physswarm[cluster]\"") from None
+    from dask.distributed import Client, as_completed  # there, if `Executor.problem` said so
     client = Client(address)
     try:
         _same_libraries(client)

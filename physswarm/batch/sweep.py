@@ -21,6 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from physswarm.core import registry
+from physswarm.core.specfile import LARGEST_SEED, MOST_SEEDS
 from physswarm.scenario import world as worlds
 from physswarm.batch.executor import Executor, execute
 from physswarm.core.files import write_atomic
@@ -35,7 +36,8 @@ FIELDS = ("steps_run", "steps_to_light", "modules_initial", "active_final", "dor
 
 
 def parse_grid(texts: list[str]) -> dict[str, list]:
-    """``KEY=V1,V2,...`` -> {KEY: [V1, V2, ...]} with values parsed as in ``--set``."""
+    """``KEY=V1,V2,...`` -> {KEY: [V1, V2, ...]} with values parsed as in ``--set``; a key or
+    a value given twice is an error naming it."""
     grid = {}
     for text in texts:
         key, sep, values = text.partition("=")
@@ -45,21 +47,35 @@ def parse_grid(texts: list[str]) -> dict[str, list]:
             raise worlds.WorldError(f"--grid '{key.strip()}' is given twice: list all its "
                                     f"values in one --grid")
         grid[key.strip()] = [worlds.parse_override(f"{key}={v}")[1] for v in values.split(",")]
+        _once(grid[key.strip()], f"--grid '{text}'", "value")
     return grid
 
 
+def _once(items: list, option: str, what: str) -> None:
+    """Refuses a list that names an item twice (it would run the same thing twice)."""
+    shown = [repr(item) for item in items]
+    if twice := next((i for i, item in zip(items, shown) if shown.count(item) > 1), None):
+        raise worlds.WorldError(f"{option} gives the {what} {twice} twice: give each once")
+
+
 def parse_seeds(text: str) -> list[int]:
-    """``0-4`` or ``1,5,9`` -> list of seeds."""
+    """``0-4`` or ``1,5,9`` -> list of seeds: at most `MOST_SEEDS` of them, each a 32-bit
+    seed, none twice."""
     try:
         if "-" in text:
             lo, hi = (int(v) for v in text.split("-", 1))
-            seeds = list(range(lo, hi + 1))
+            bounds = [lo, hi]
         else:
-            seeds = [int(v) for v in text.split(",")]
+            bounds = [int(v) for v in text.split(",")]
     except ValueError:
         raise worlds.WorldError(f"--seeds '{text}' is not a range like 0-4 or a list like 1,5,9") from None
-    if not seeds or min(seeds) < 0:
-        raise worlds.WorldError(f"--seeds '{text}' must name at least one seed >= 0")
+    if not bounds or min(bounds) < 0 or max(bounds) > LARGEST_SEED:
+        raise worlds.WorldError(f"--seeds '{text}' must name seeds 0..{LARGEST_SEED}")
+    count = max(bounds[1] - bounds[0] + 1, 0) if "-" in text else len(bounds)
+    if not 1 <= count <= MOST_SEEDS:
+        raise worlds.WorldError(f"--seeds '{text}' must name 1..{MOST_SEEDS} seeds, not {count}")
+    seeds = list(range(bounds[0], bounds[1] + 1)) if "-" in text else bounds
+    _once(seeds, f"--seeds '{text}'", "seed")
     return seeds
 
 
@@ -70,6 +86,7 @@ def parse_substrates(text: str, simulated: bool = True) -> list[str]:
     allowed = sorted(registry.simulated_substrates() if simulated
                      else registry.known_substrates())
     names = [name.strip() for name in text.split(",")]
+    _once(names, f"--substrate '{text}'", "substrate")
     for name in names:
         try:
             backend = registry.substrate(name) if name in allowed or ":" in name else None
@@ -88,6 +105,9 @@ def plan(world_name: str, grid: dict[str, list], seeds: list[int],
     published program, `physswarm.substrates.program`) runs the file `program`."""
     if steps is not None and "steps" in grid:
         raise worlds.WorldError("give 'steps' either in --grid or as --steps, not both")
+    if clash := [k for k in map(lambda o: worlds.parse_override(o)[0], overrides) if k in grid]:
+        raise worlds.WorldError(f"world key '{clash[0]}' is given both by --set and by "
+                                f"--grid: give it in one of them")
     takes_file = [s for s in substrates if registry.substrate(s).takes_file]
     if bool(takes_file) != (program is not None):
         raise worlds.WorldError("--substrate program needs --program PROGRAM.js, and "

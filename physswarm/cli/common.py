@@ -20,28 +20,48 @@ class UsageError(Exception):
     """Bad command-line input: reported in one line, exit status 2."""
 
 
+class Once(argparse.Action):
+    """Stores an option's value, and refuses it a second time: a repeated single-value
+    option is a mistake to name, not a choice of the last one."""
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        given = namespace.__dict__.setdefault("_options_given", set())
+        if self.dest in given:
+            raise argparse.ArgumentError(self, "given twice: give it once")
+        given.add(self.dest)
+        setattr(namespace, self.dest, values)
+
+
 class Parser(argparse.ArgumentParser):
-    """argparse with its errors in one line, like every other bad input here."""
+    """argparse with its errors in one line, like every other bad input here, and every
+    single-value option given at most once (`Once`)."""
 
     def error(self, message: str):
         self.exit(2, f"{self.prog}: error: {message}\n")
+
+    def add_argument(self, *names, **kwargs):
+        if names and names[0].startswith("-") and kwargs.get("action", "store") == "store":
+            kwargs["action"] = Once
+        return super().add_argument(*names, **kwargs)
 
 
 # Option values are checked here rather than by argparse types where they can, so that a bad
 # one is reported in one line (UsageError) like every other bad input.
 
-def whole(option: str, minimum: int):
-    """An argparse type: a whole number >= minimum, else a one-line UsageError naming it."""
-    return lambda text: option_int(text, option, minimum)
+def whole(option: str, minimum: int, most: int | None = None):
+    """An argparse type: a whole number >= minimum (and <= `most`), else a one-line
+    UsageError naming it."""
+    return lambda text: option_int(text, option, minimum, most)
 
 
-def option_int(text: str, option: str, minimum: int) -> int:
+def option_int(text: str, option: str, minimum: int, most: int | None = None) -> int:
     try:
         value = int(text)
     except ValueError:
         raise UsageError(f"{option} '{text}' is not a whole number") from None
-    if value < minimum:
-        raise UsageError(f"{option} '{text}' must be >= {minimum}")
+    if value < minimum or (most is not None and value > most):
+        raise UsageError(f"{option} '{text}' must be >= {minimum}"
+                         + ("" if most is None else f" and <= {most}"))
     return value
 
 
@@ -57,8 +77,19 @@ def option_size(text: str, option: str, even: bool) -> tuple[int, int]:
 
 def overrides(args, with_steps: bool = False) -> list[str]:
     """--set overrides, with --controller as the world key it stands for (and --steps, if
-    asked, so that it is checked and recorded like every key)."""
-    chosen = [] if args.controller is None else [f"controller={worlds.toml_value(args.controller)}"]
+    asked, so that it is checked and recorded like every key). A key given twice (by two
+    --set, or by --set and the option that stands for it) is a UsageError naming it."""
+    given = [worlds.parse_override(text)[0] for text in args.overrides]
+    options = {"controller": getattr(args, "controller", None),
+               "steps": getattr(args, "steps", None)}
+    for key in given:
+        if given.count(key) > 1:
+            raise UsageError(f"--set {key}=... is given {given.count(key)} times: give it once")
+        if options.get(key) is not None:
+            raise UsageError(f"--set {key}=... and --{key} both set world key '{key}': give "
+                             f"one of them")
+    chosen = [] if options["controller"] is None else [
+        f"controller={worlds.toml_value(options['controller'])}"]
     steps = [f"steps={args.steps}"] if with_steps and args.steps is not None else []
     return [*args.overrides, *chosen, *steps]
 
@@ -81,9 +112,12 @@ def executor(args):
     from physswarm.batch.executor import Executor
     from physswarm.batch.store import Store
 
-    if args.scheduler and args.workers:
+    if args.scheduler is not None and args.workers:
         raise UsageError("--workers and --scheduler: choose one (the cluster has its own workers)")
-    return Store(args.store), Executor(workers=args.workers, scheduler=args.scheduler)
+    chosen = Executor(workers=args.workers, scheduler=args.scheduler)
+    if (problem := chosen.problem()) is not None:
+        raise UsageError(problem)
+    return Store(args.store), chosen
 
 
 def out_folder(out: Path) -> None:

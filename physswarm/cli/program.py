@@ -5,7 +5,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from physswarm.cli.common import UsageError, add_executor_options, csv_file, executor, out_folder
+from physswarm.cli.common import (UsageError, add_executor_options, csv_file, executor,
+                                  out_folder, overrides)
 
 #: The published program's file, as `program` and `twin` take it.
 PROGRAM_ARGUMENT = dict(type=Path, metavar="PROGRAM.js",
@@ -51,7 +52,7 @@ def cmd_program(args) -> int:
     csv_file(args.out)
     store, runner = executor(args)
     rows = batch.sweep(args.world, grid, seeds, args.out, substrates=("program",),
-                       overrides=args.overrides, store=store, executor=runner,
+                       overrides=overrides(args), store=store, executor=runner,
                        program=args.program)
     print(batch.table(rows, list(grid)))
     print(f"wrote {args.out} (runs in the store '{args.store}')")

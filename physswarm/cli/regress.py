@@ -8,6 +8,7 @@ from pathlib import Path
 from physswarm.cli.common import (CONTROLLER_HELP, UsageError, add_executor_options, executor,
                                   whole)
 from physswarm.core import registry
+from physswarm.core.specfile import MOST_SEEDS
 
 
 def add_parser(subparsers) -> None:
@@ -22,7 +23,7 @@ def add_parser(subparsers) -> None:
     p_record.add_argument("--suite", default="quick", metavar="quick|full|FILE",
                           help="a bundled suite (worlds/regress/*.toml) or a suite file "
                                "(default quick)")
-    p_record.add_argument("--seeds", type=whole("--seeds", 2),
+    p_record.add_argument("--seeds", type=whole("--seeds", 2, MOST_SEEDS),
                           help="seeds per scenario and substrate (default: the suite's)")
     p_record.add_argument("--substrate", metavar="NAME[,NAME]",
                           help="substrate(s) to record (default: each scenario's)")

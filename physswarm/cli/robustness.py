@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from physswarm.cli.common import UsageError, add_executor_options, executor, out_folder
+from physswarm.cli.common import UsageError, add_executor_options, executor, out_folder, overrides
 
 
 def add_parser(subparsers) -> None:
@@ -43,12 +43,13 @@ def cmd_robustness(args) -> int:
     seeds = batch.parse_seeds(args.seeds)
     caps = robustness.parse_caps(args.steps, world_names)
     out_folder(args.out)
+    sets = overrides(args)
     for key in imperfections:  # every plan is checked before anything runs
-        robustness.plan(key, levels[key], world_names, substrates, seeds, caps, args.overrides)
+        robustness.plan(key, levels[key], world_names, substrates, seeds, caps, sets)
     store, runner = executor(args)
     for key in imperfections:
         rows = robustness.curves(key, levels[key], world_names, substrates, seeds, args.out,
-                                 caps, args.overrides, store, runner)
+                                 caps, sets, store, runner)
         print(robustness.table(rows))
         print(robustness.breaks_table(robustness.breaks(rows)))
         print(f"wrote {args.out}/robustness-{key}.csv, -breaks.csv and .png (runs in the "

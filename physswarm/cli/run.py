@@ -10,6 +10,7 @@ from pathlib import Path
 from physswarm.cli import recording as recordings
 from physswarm.cli.common import CONTROLLER_HELP, overrides, out_folder, whole
 from physswarm.core import registry
+from physswarm.core.specfile import LARGEST_SEED
 from physswarm.core.interrupt import exit_status, signal_number, signal_of, signals_deferred
 from physswarm.runner.run import DEFAULT_SUBSTRATE, SUBSTRATES, run
 from physswarm.scenario import world as worlds
@@ -38,7 +39,7 @@ def add_parser(subparsers) -> None:
     p_run.add_argument("--substrate", type=_substrate, default=DEFAULT_SUBSTRATE,
                        metavar="{" + ",".join(SUBSTRATES) + "}")
     p_run.add_argument("--controller", metavar="NAME", help=CONTROLLER_HELP)
-    p_run.add_argument("--seed", type=whole("--seed", 0), default=0)
+    p_run.add_argument("--seed", type=whole("--seed", 0, LARGEST_SEED), default=0)
     p_run.add_argument("--steps", type=whole("--steps", 1),
                        help="control steps at most (world key 'steps')")
     p_run.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from physswarm.core.specfile import MOST_SEEDS
 from physswarm.cli.common import UsageError, add_executor_options, executor, out_folder, whole
 
 
@@ -13,7 +14,7 @@ def add_parser(subparsers) -> None:
                                                         "substrates and write a report")
     p_validate.add_argument("--quick", action="store_true",
                             help="only the cheaper claims (quick = true), with fewer seeds")
-    p_validate.add_argument("--seeds", type=whole("--seeds", 1),
+    p_validate.add_argument("--seeds", type=whole("--seeds", 1, MOST_SEEDS),
                             help="seeds per sample for every claim (default: each claim's own)")
     p_validate.add_argument("--substrate", default="lattice,physics", metavar="NAME[,NAME]",
                             help="substrate(s) (default lattice,physics)")
