@@ -288,3 +288,61 @@ def test_sweep_rows_are_labelled_with_the_values_run(tmp_path, capsys):
         rows = list(csv.DictReader(fh))
     assert [(r["steps"], r["steps_run"], r["R"]) for r in rows] == [("2", "2", "2.0"),
                                                                     ("3", "3", "2.0")]
+
+
+# --- plug-ins that fail: one line naming the controller and what failed ---------------------
+
+PLUGIN = """
+import sys
+import numpy as np
+from physswarm.controllers.turing import TuringController
+from physswarm.core.keys import Key
+
+class C(TuringController):
+{body}
+"""
+#: (what the class body does wrong, the world it runs on, what the error names): raising in
+#: __init__ or a phase, draws of the wrong shape or not numbers, keys declared wrong.
+BROKEN = [
+    ("    def __init__(self, params):\n        raise RuntimeError('boom')", "aggregate",
+     ["__init__ raised RuntimeError: boom", ", line 9"]),
+    ("    def potentials(self, *args):\n        raise ValueError('bad phase')", "aggregate",
+     ["potentials raised ValueError: bad phase"]),
+    ("    def revives(self, view):\n        raise KeyError('x')", "growth", ["revives raised KeyError"]),
+    ("    def goes_dormant(self, potential, rng):\n        return 1 / 0", "aggregate",
+     ["goes_dormant raised ZeroDivisionError"]),
+    ("    def draw_move_noise(self, rng, n):\n        return np.full((n, 2), np.nan)", "aggregate",
+     ["draw_move_noise", "not a finite number"]),
+    ("    def draw_move_noise(self, rng, n):\n        return rng.random(n)", "aggregate",
+     ["draw_move_noise returned shape"]),
+    ("    def draw_move_noise(self, rng, n):\n        return rng.random((n + 1, 2))", "aggregate",
+     ["draw_move_noise returned shape"]),
+    ("    calls = 0\n    def draw_move_noise(self, rng, n):\n        self.calls += 1\n"
+     "        return rng.random((n, 2 + self.calls % 2))", "aggregate",
+     ["draws per module", "before"]),
+    ("    def draw_uniform(self, rng, n):\n        return rng.random(n + 1)", "growth",
+     ["draw_uniform returned shape"]),
+    ("    def draw_uniform(self, rng, n):\n        return np.full(n, np.nan)", "growth",
+     ["draw_uniform returned a value outside [0, 1)"]),
+    ("    def draw_uniform(self, rng, n):\n        return np.full(n, 2.0)", "growth",
+     ["draw_uniform returned a value outside [0, 1)"]),
+    ("    KEYS = {**TuringController.KEYS, 'zz': Key(int, 'x', '0..9', lambda v: True, '')}",
+     "aggregate", ["world key 'zz' with a default 'x' that is not of its type"]),
+    ("    KEYS = {**TuringController.KEYS, 'zz': Key(int, 1, '0..9', lambda v: 1 / 0, '')}",
+     "aggregate", ["world key 'zz' whose check raised ZeroDivisionError"]),
+    ("    pass\nsys.exit(0)", "aggregate", ["importing", "raised SystemExit: 0"]),
+    ("    pass\nsys.exit(3)", "aggregate", ["importing", "raised SystemExit: 3"]),
+]
+
+
+@pytest.mark.parametrize("body, world, names", BROKEN)
+def test_a_plug_in_that_fails_is_one_line_naming_it_and_writes_nothing(
+        body, world, names, tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    name = f"broken_{abs(hash(body)) % 10**8}"  # a module name of its own, not one imported
+    (tmp_path / f"{name}.py").write_text(PLUGIN.format(body=body))
+    status = cli.main(["run", world, "--set", "R=2", "--steps", "3", "--substrate", "lattice",
+                       "--controller", f"{name}.py:C", "--quiet", "--out", "out"])
+    assert status == 2
+    one_line(capsys.readouterr().err, f"'{name}.py:C'", *names)
+    assert not (tmp_path / "out").exists()

@@ -13,6 +13,7 @@ differ only in how they carry out a phase, never in the order.
 
 from __future__ import annotations
 
+import traceback
 from typing import Protocol
 
 import numpy as np
@@ -218,14 +219,55 @@ class ControllerError(ValueError):
     """A controller that cannot be found or breaks the contract; the message names it."""
 
 
+def _raised(label: str, method: str, exc: Exception) -> ControllerError:
+    """The one-line error for a plug-in's `method` that raised `exc`, naming where."""
+    frames = traceback.extract_tb(exc.__traceback__)
+    at = f" (at {frames[-1].filename}, line {frames[-1].lineno})" if frames else ""
+    return ControllerError(f"controller '{label}': {method} raised {type(exc).__name__}: "
+                           f"{exc}{at}")
+
+
+class _Guarded:
+    """A plug-in controller whose methods raise only `ControllerError`: an exception its own
+    code raises becomes one naming the controller, the method and the line."""
+
+    def __init__(self, controller: Controller, label: str):
+        self._controller, self._label = controller, label
+
+    def __getattr__(self, name: str):
+        found = getattr(self._controller, name)
+        if not callable(found):
+            return found
+
+        def guarded(*args, **kwargs):
+            try:
+                return found(*args, **kwargs)
+            except ControllerError:
+                raise
+            except Exception as exc:
+                raise _raised(self._label, name, exc) from exc
+        return guarded
+
+
 class CheckedController:
     """A controller whose every answer is checked against the contract before a substrate
     acts on it, so that a broken plug-in is an error naming it, not a crash deep in a
-    substrate (or a lattice module moved onto another)."""
+    substrate (or a lattice module moved onto another); what its own code raises is one too."""
 
     def __init__(self, controller: Controller, label: str):
-        self.inner, self.label = controller, label
+        self.inner, self.label = _Guarded(controller, label), label
         self.name, self.KEYS = getattr(controller, "name", label), controller.KEYS
+        self.noise_columns: int | None = None  # of the first draw_move_noise: every one's
+
+    @classmethod
+    def build(cls, controller_class: type, params: dict, label: str) -> "CheckedController":
+        """The plug-in `controller_class` built from `params` and checked; an exception its
+        ``__init__`` raises is a `ControllerError` naming it."""
+        try:
+            controller = controller_class(params)
+        except Exception as exc:
+            raise _raised(label, "__init__", exc) from exc
+        return cls(controller, label)
 
     def _fail(self, method: str, problem: str):
         raise ControllerError(f"controller '{self.label}': {method} {problem}")
@@ -270,10 +312,20 @@ class CheckedController:
                              own_potential.size, "b")
 
     def draw_uniform(self, rng, n):
-        return self.inner.draw_uniform(rng, n)
+        picks = self._per_row("draw_uniform", self.inner.draw_uniform(rng, n), n, "iuf")
+        if not ((picks >= 0) & (picks < 1)).all():  # NaN too
+            self._fail("draw_uniform", "returned a value outside [0, 1)")
+        return picks
 
     def draw_move_noise(self, rng, n):
         noise = np.asarray(self.inner.draw_move_noise(rng, n))
-        if noise.shape[:1] != (n,):
-            self._fail("draw_move_noise", f"returned shape {noise.shape} for {n} modules")
+        if noise.ndim != 2 or noise.shape[0] != n or noise.shape[1] == 0:
+            self._fail("draw_move_noise", f"returned shape {noise.shape} for {n} modules "
+                                          f"(expected ({n}, k), k >= 1 draws per module)")
+        if noise.dtype.kind not in "iuf" or not np.isfinite(noise).all():
+            self._fail("draw_move_noise", "returned a value that is not a finite number")
+        if self.noise_columns not in (None, noise.shape[1]):
+            self._fail("draw_move_noise", f"returned {noise.shape[1]} draws per module, "
+                                          f"{self.noise_columns} before (one shape a run)")
+        self.noise_columns = noise.shape[1]
         return noise

@@ -108,7 +108,7 @@ def _import(path: str, module_name: str, error: type, hint: str):
         _on_path(Path.cwd())  # a bundled controller's or substrate's imports are as they were
     try:
         return importlib.import_module(module_name)
-    except Exception as exc:  # the plug-in's own code failed too: name it, without a traceback
+    except (Exception, SystemExit) as exc:  # the plug-in's own code failed too: name it, without a traceback
         missing = getattr(exc, "name", None) if isinstance(exc, ModuleNotFoundError) else None
         if missing and f"{module_name}.".startswith(f"{missing}."):  # it, not one it imports
             raise error(f"cannot load '{path}': no module '{missing}' in the current folder "
@@ -142,7 +142,7 @@ def _from_file(path: str, file: str, error: type):
     sys.modules[name] = module
     try:
         spec.loader.exec_module(module)
-    except Exception as exc:  # the plug-in's own code failed: name it, without a traceback
+    except (Exception, SystemExit) as exc:  # the plug-in's own code failed: name it, without a traceback
         del sys.modules[name]
         raise error(f"cannot load '{path}': importing {source} raised "
                     f"{type(exc).__name__}: {exc}") from None
@@ -156,6 +156,25 @@ def _check(cls, path: str) -> None:
     keys = getattr(cls, "KEYS", None)
     if not isinstance(keys, dict) or not all(isinstance(k, Key) for k in keys.values()):
         raise ControllerError(f"'{path}' does not declare its world keys (a KEYS dict of Key)")
+    for name, key in keys.items():
+        if (problem := _key_problem(key)) is not None:
+            raise ControllerError(f"'{path}' declares world key '{name}' {problem}")
+
+
+def _key_problem(key: Key) -> str | None:
+    """What is wrong with a declared key, in a few words: a default of another type than
+    its own, or one its own check refuses (or raises on)."""
+    kinds = key.kind if isinstance(key.kind, tuple) else (key.kind,)
+    if not all(isinstance(kind, type) for kind in kinds) or not callable(key.check):
+        return "without a type or a check"
+    if not isinstance(key.default, kinds) or (isinstance(key.default, bool)
+                                               and bool not in kinds):
+        return f"with a default {key.default!r} that is not of its type"
+    try:
+        accepted = key.check(key.default)
+    except Exception as exc:
+        return f"whose check raised {type(exc).__name__}: {exc} on its default"
+    return None if accepted else f"with a default {key.default!r} its own check refuses"
 
 
 class SubstrateError(ValueError):

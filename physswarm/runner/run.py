@@ -41,9 +41,9 @@ def make_substrate(name: str, world: World, rng: np.random.Generator) -> Substra
     if refused := refused_keys(world, name):
         raise WorldError(f"world key '{refused[0]}' = {world.params[refused[0]]!r} has no "
                          f"meaning on the {name} substrate (only another substrate reads it)")
-    controller = registry.controller_class(world.controller)(world.params)
-    if world.controller not in registry.BUNDLED:
-        controller = CheckedController(controller, world.controller)
+    chosen = registry.controller_class(world.controller)
+    controller = (chosen(world.params) if world.controller in registry.BUNDLED
+                  else CheckedController.build(chosen, world.params, world.controller))
     return backend.build(world, controller, rng)
 
 
