@@ -375,6 +375,30 @@ def test_harness_sets_the_case_seeds_and_counts_as_we_do(tmp_path, node):
     assert one["shape_index_mean"] < 4.07 / metrics.compact_mean_distance(7)
 
 
+@pytest.mark.parametrize("writes", [
+    'process.stdout.write("a line of the program\\n");',
+    'var _next = nextGeneration; nextGeneration = function () { process.stdout.write("{"); _next(); };',
+])
+def test_a_program_that_writes_to_standard_output_runs_as_one_that_does_not(tmp_path, node,
+                                                                           writes):
+    from physswarm.substrates.program.harness import run_program
+
+    quiet, loud = tmp_path / "quiet.js", tmp_path / "loud.js"
+    quiet.write_text(STAND_IN)
+    loud.write_text(STAND_IN + writes + "\n")
+    world = worlds.load("light", ["p=3"])
+    assert run_program(loud, world, seed=5) == run_program(quiet, world, seed=5)
+
+
+def test_a_program_that_ends_the_driver_early_is_one_error(tmp_path, node):
+    from physswarm.substrates.program.harness import ProgramError, run_program
+
+    program = tmp_path / "exits.js"
+    program.write_text(STAND_IN + "process.exit(0);\n")
+    with pytest.raises(ProgramError, match="ended before the driver wrote its report"):
+        run_program(program, worlds.load("light"), seed=1)
+
+
 def test_harness_refuses_a_program_without_the_marked_lines(tmp_path, node):
     from physswarm.substrates.program.harness import ProgramError, run_program
 

@@ -1,13 +1,14 @@
 // Headless driver for T. Ishida's published browser program (cell_robot2024Project4Final.js).
 //
-//   node driver.js PROGRAM.js CONFIG.json
+//   node driver.js PROGRAM.js CONFIG.json REPORT.json
 //
 // Loads the program's text from the path given (it is not part of physswarm), stubs the
 // canvas and the page it draws on, seeds Math.random, sets the case's parameters on the
 // program's own marked lines (the ones its author edits by hand) and calls its step function,
 // nextGeneration(), until the light is reached or `steps` have run. Prints one JSON object:
 // the program's goal step, the active modules at the start and, per step, the active and
-// dormant module counts and its raw shape figure (CalShape). A parameter line that is not
+// dormant module counts and its raw shape figure (CalShape), written to REPORT.json (not to
+// standard output, which the program may write to itself). A parameter line that is not
 // found is an error naming it: a different version of the program is refused rather than run
 // with the wrong case.
 "use strict";
@@ -63,8 +64,8 @@ function edit(text, label, pattern, replacement) {
   return text.replace(regex, () => replacement);
 }
 
-const [programPath, configPath] = process.argv.slice(2);
-if (!programPath || !configPath) fail("usage: node driver.js PROGRAM.js CONFIG.json");
+const [programPath, configPath, reportPath] = process.argv.slice(2);
+if (!programPath || !configPath || !reportPath) fail("usage: node driver.js PROGRAM.js CONFIG.json REPORT.json");
 let source, config;
 try { source = fs.readFileSync(programPath, "utf8"); } catch (e) { fail(`cannot read program '${programPath}': ${e.message}`); }
 try { config = JSON.parse(fs.readFileSync(configPath, "utf8")); } catch (e) { fail(`cannot read config '${configPath}': ${e.message}`); }
@@ -128,4 +129,4 @@ for (let t = 1; t <= config.steps; t++) {
   centroid.push(centroidX());
   if (goal === 1) { goalStep = step; if (config.stop_at_light) break; }
 }
-process.stdout.write(JSON.stringify({ goal_step: goalStep, active_initial: activeInitial, active, dormant, shape_raw: shapeRaw, centroid_x: centroid }) + "\n");
+fs.writeFileSync(reportPath, JSON.stringify({ goal_step: goalStep, active_initial: activeInitial, active, dormant, shape_raw: shapeRaw, centroid_x: centroid }) + "\n");

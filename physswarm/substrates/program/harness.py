@@ -89,23 +89,27 @@ def run_program(program: Path, world: World, seed: int, node: str | None = None)
         raise ProgramError("Node.js ('node') is not on the PATH")
     if not Path(program).is_file():
         raise ProgramError(f"program file '{program}' does not exist")
-    with tempfile.NamedTemporaryFile("w", suffix=".json", delete=False) as fh:
-        json.dump(case_config(world, seed), fh)
-        config_path = fh.name
-    try:
-        done = subprocess.run([node, str(DRIVER), str(program), config_path],
-                              capture_output=True, text=True)
-    finally:
-        Path(config_path).unlink(missing_ok=True)
-    if done.returncode < 0:
-        raise ProgramStopped(-done.returncode)
-    if done.returncode != 0:
-        lines = done.stderr.strip().splitlines()
-        # the driver's own one-line message, else the JavaScript error, else the status
-        ours = [line for line in lines if line.startswith("program driver:")]
-        errors = [line for line in lines if "Error" in line]
-        raise ProgramError((ours or errors or [f"driver exited with status {done.returncode}"])[0])
-    return summarise(json.loads(done.stdout))
+    with tempfile.TemporaryDirectory(prefix="physswarm-program-") as folder:
+        config_path, report_path = Path(folder) / "config.json", Path(folder) / "report.json"
+        config_path.write_text(json.dumps(case_config(world, seed)))
+        # the report comes in a file: the program may write to standard output itself
+        done = subprocess.run([node, str(DRIVER), str(program), str(config_path),
+                               str(report_path)], capture_output=True, text=True)
+        if done.returncode < 0:
+            raise ProgramStopped(-done.returncode)
+        if done.returncode != 0:
+            lines = done.stderr.strip().splitlines()
+            # the driver's own one-line message, else the JavaScript error, else the status
+            ours = [line for line in lines if line.startswith("program driver:")]
+            errors = [line for line in lines if "Error" in line]
+            raise ProgramError((ours or errors or [f"driver exited with status "
+                                                   f"{done.returncode}"])[0])
+        try:
+            report = json.loads(report_path.read_text())
+        except (OSError, ValueError):  # the program ended the driver early (process.exit)
+            raise ProgramError(f"program '{program}' ended before the driver wrote its report "
+                               f"(does it call process.exit?)") from None
+    return summarise(report)
 
 
 def execute(key) -> tuple[str, str, bool, float, None]:
