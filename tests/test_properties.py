@@ -9,6 +9,7 @@ the examples (a fixed sequence: derandomized) take about a minute.
 from __future__ import annotations
 
 import math
+import os
 import re
 
 import numpy as np
@@ -155,6 +156,69 @@ def test_any_world_runs_physically_or_is_refused_in_one_line(raw, substrate, see
 @given(raw=physics_world(), seed=st.integers(0, 1000))
 def test_physics_keys_run_physically_or_are_refused_in_one_line(raw, seed):
     runs_physically_or_is_refused_in_one_line(raw, "physics", seed)
+
+
+#: Examples of the square-packed cluster below, and the time they take: about 15 s of one
+#: core (a few tenths of a second each); PHYSSWARM_PROPERTY_EXAMPLES=N draws N instead.
+LOOP_EXAMPLES = int(os.environ.get("PHYSSWARM_PROPERTY_EXAMPLES", 60))
+
+
+def square_packed(world: worlds.World, side: int = 3) -> tuple[np.ndarray, np.ndarray]:
+    """(positions, active) of `side` x `side` active modules in touching squares, near the
+    middle of `world`: every loop of four a square, whose diagonals are the shortest a loop
+    of four touching modules has (a latch distance that reaches them latches both)."""
+    contact = 2 * world.params["module_radius"]
+    width, height = world.extent
+    grid = np.stack(np.meshgrid(np.arange(side), np.arange(side)), -1).reshape(-1, 2)
+    return grid * contact + [width / 2 - side / 2, height / 2 - side / 2], np.ones(side ** 2, bool)
+
+
+@st.composite
+def bonds_world(draw) -> dict:
+    """Every physics key: the bonds' (latch and touch distances, stiffness, damping, break
+    force) always, across their ranges; each other one with probability 1/3, as
+    `physics_keys` draws it (the defaults' 30 substeps a round)."""
+    latch = draw(st.floats(1.0, 1.5))
+    raw = {"latch_distance": latch, "touch_distance": draw(st.floats(1.0, latch)),
+           "bond_stiffness": draw(spread(200.0, 1)),
+           "bond_damping": draw(spread(10.0, 3) | st.just(0.0)),
+           "break_force": draw(spread(1000.0, 3))}
+    for key, values in physics_keys(30).items():
+        if key not in raw and draw(st.integers(0, 2)) == 0:
+            raw[key] = draw(values)
+    return raw
+
+
+@pytest.mark.filterwarnings("error::RuntimeWarning")
+@settings(max_examples=LOOP_EXAMPLES, **SETTINGS)
+@given(raw=bonds_world(), seed=st.integers(0, 1000))
+def test_accepted_physics_keys_hold_a_cluster_of_squares(raw, seed):
+    """Every physics key drawn, on a start the lattice never gives: accepted keys keep every
+    invariant for 4 control steps, or are refused in one line naming the keys."""
+    from physswarm.controllers.turing import TuringController
+    from physswarm.core import registry
+    from physswarm.substrates.physics.substrate import PhysicsSubstrate
+
+    raw = {"width": 20, "height": 20, "start": [10, 10], "light_source": [3, 3], **raw}
+    try:
+        world = worlds.validate(raw, "drawn")
+    except worlds.WorldError as exc:
+        assert "\n" not in str(exc) and set(KEY_NAMED.findall(str(exc))) & set(worlds.schema())
+        return
+    rng = np.random.default_rng(seed)
+    sub = PhysicsSubstrate(world, TuringController(world.params), rng,
+                           layout=square_packed(world))
+    checker = registry.substrate("physics").checker(sub)
+    for step in range(1, 5):
+        sub.step(rng)
+        checker.check(step)
+
+
+def test_every_physics_key_is_drawn():
+    from physswarm.substrates.physics.backend import KEYS
+
+    drawn = set(physics_keys(10)) | {"substeps", "move_rounds"}  # physics_world's own
+    assert drawn == set(KEYS)
 
 
 def test_every_hardware_key_is_drawn():

@@ -23,6 +23,8 @@ from physswarm.runner.run import run
     (["module_radius=0.3"], ["'module_radius'", "'latch_distance'"]),
     (["damping=2"], ["'substeps'", "'move_rounds'"]),
     (["dt=0.1"], ["'bond_stiffness'", "'dt'"]),
+    (["latch_distance=1.5", "touch_distance=1.5", "break_force=1000"], ["'latch_distance'"]),
+    (["latch_distance=1.35"], ["'latch_distance'"]),
 ])
 def test_combinations_the_substrate_cannot_hold_are_refused_in_one_line(sets, keys):
     with pytest.raises(worlds.WorldError) as info:
@@ -121,3 +123,44 @@ def test_a_bond_latched_as_the_moves_end_is_counted_in_the_settling():
         for step in range(1, 21):
             sub.step(rng)
             checker.check(step)
+
+
+def square(latch: float, stiffness: float) -> PhysicsSubstrate:
+    """Four modules round a square (touching, a hair apart), bonds made as the substrate
+    latches them, everything else the defaults'."""
+    base = worlds.load("aggregate").params
+    world = worlds.World("square", {**base, "latch_distance": latch, "touch_distance": 1.05,
+                                    "bond_stiffness": stiffness, "break_force": 1e5})
+    corners = np.array([[10.0, 10.0], [11.0, 10.0], [11.0, 11.0], [10.0, 11.0]]) * 1.001
+    return PhysicsSubstrate(world, TuringController(world.params), np.random.default_rng(0),
+                            layout=(corners, np.ones(4, bool)))
+
+
+def deepest_overlap(sub: PhysicsSubstrate, substeps: int) -> float:
+    deepest = 0.0
+    for _ in range(substeps):
+        sub.substeps(1)
+        pos = sub.bodies.state()[0]
+        deepest = max(deepest, 1 - min(np.linalg.norm(pos[i] - pos[j]) for i in range(4)
+                                       for j in range(i)))
+    return deepest
+
+
+def test_the_loop_limit_is_where_a_square_latches_both_diagonals():
+    """Below the limit a square's four sides latch and it rests; past sqrt(2) its diagonals
+    latch too, and the two bonds, which cannot rest together, press its sides into each
+    other beyond the invariants' tolerance (0.088 diameters at bond_stiffness 380)."""
+    below = square(stability.max_latch_distance() - 1e-3, 380.0)
+    assert len(below.bonds.keys) == 4 and deepest_overlap(below, 200) < 0.01
+    above = square(1.45, 380.0)
+    assert len(above.bonds.keys) == 6 and deepest_overlap(above, 200) > invariants.TOLERANCE
+
+
+def test_the_light_case_breaks_an_invariant_past_the_loop_limit_and_not_below_it():
+    """The issue's case: latch and touch distances 1.5 with break_force 1000 overlap two
+    disks by 0.064 diameters at the end of step 37 (seed 2); just below the limit, no."""
+    assert violations(unchecked("light", latch_distance=1.5, touch_distance=1.5,
+                                break_force=1000.0), [2], 40) == 1
+    below = stability.max_latch_distance() - 1e-3
+    assert violations(unchecked("light", latch_distance=below, touch_distance=below,
+                                break_force=1000.0), [2], 40) == 0

@@ -5,7 +5,7 @@ impulses change the velocities, damped by the floor's factor ``a = exp(-damping 
 the new velocities move the bodies at the start of the next substep (so full thrust gives a
 top speed of thrust dt / (1 - a), a little above thrust / damping); a contact is found only
 once that move has made two disks overlap, and Pymunk then corrects a fraction
-``1 - COLLISION_BIAS**dt`` of the overlap per substep (`physswarm.substrates.physics.space`). Four limits follow (lengths in diameters, module mass 1):
+``1 - COLLISION_BIAS**dt`` of the overlap per substep (`physswarm.substrates.physics.space`). Five limits follow (lengths in diameters, module mass 1):
 
 1. Bonds. Chipmunk applies a bond's spring as an explicit impulse. For a mode of angular
    frequency w, the step maps (x, v) by a 2 x 2 matrix of determinant a and trace
@@ -31,6 +31,19 @@ once that move has made two disks overlap, and Pymunk then corrects a fraction
    must be longer than k.
 4. The start. Start cells are one unit apart; disks of radius r latch to (and so see) a
    neighbour there only if one unit is within the latch distance, latch_distance * 2r.
+5. Loops. A bond pulls its pair to contact, one diameter. Four modules in contact round a
+   loop (a rhombus of side one diameter less the overlap the invariants allow, TOLERANCE)
+   have diagonals p and q with p^2 + q^2 = 4 (1 - TOLERANCE)^2 diameters^2, so the longer is
+   at least sqrt(2) (1 - TOLERANCE), the diagonal of a square; a latch distance below that
+   latches at most one diagonal. One that reaches it latches both across a square: the two
+   bonds can never rest together, and the loop holds them loaded, pressing its sides into
+   overlap, until a nudge snaps it into a rhombus, in any substep, a step's last too (found
+   by the light case with latch_distance = 1.5: a square of modules 1, 2, 3 and 6 with both
+   diagonals bonded, 0.064 diameters of overlap at the end of step 37 of seed 2; with
+   latch_distance 1.35 and 1.4 no run of seeds 0-2 broke an invariant in 200 steps, with
+   1.45 two of three did, with 1.5 seven of nine). A larger loop's diagonals are longer; the limit holds whatever
+   the stiffness, the damping and the break force (a loaded diagonal breaks only once
+   stretched past break_force / bond_stiffness, after its snap).
 
 `problem` names the first limit a world's keys break, in one line naming them and saying how
 far they may go. How close the limits are to where runs start to fail is measured by
@@ -98,6 +111,13 @@ def _substeps_to_decay(start: float, factor: float) -> int:
     return 1 + math.ceil(math.log((TOLERANCE - slop) / (start - slop)) / math.log(factor))
 
 
+def max_latch_distance() -> float:
+    """Limit 5: the latch distances below this latch at most one diagonal of a loop of four."""
+    from physswarm.core.invariants import TOLERANCE
+
+    return math.sqrt(2) * (1 - TOLERANCE)
+
+
 def min_radius(params: dict) -> float:
     """Limit 4: the smallest module radius whose latch distance reaches the next start cell."""
     return 1 / (2 * params["latch_distance"])
@@ -113,6 +133,12 @@ def problem(params: dict) -> str | None:
                 f"{1 / (2 * p['module_radius']):.3g} diameters apart, beyond the latch "
                 f"distance, so no module would latch to or see a neighbour; module_radius must "
                 f"be at least {least:.4g}")
+    if p["latch_distance"] >= (most := max_latch_distance()):
+        return (f"world key 'latch_distance' = {p['latch_distance']:g} cannot be simulated "
+                f"stably: at that distance both diagonals of a square of four modules latch, "
+                f"and the two bonds, which cannot rest together, press the modules into each "
+                f"other; latch_distance must be below sqrt(2) x (1 - the invariants' overlap "
+                f"tolerance) = {most:.5g}")
     if p["bond_stiffness"] > (most := max_bond_stiffness(p)):
         return (f"world keys 'bond_stiffness' = {p['bond_stiffness']:g} and 'dt' = {p['dt']:g} "
                 f"{cannot}: a hex cluster's bonds oscillate at sqrt({HEX_MODE:g} x "
