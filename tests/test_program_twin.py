@@ -377,7 +377,8 @@ def test_harness_sets_the_case_seeds_and_counts_as_we_do(tmp_path, node):
 
 @pytest.mark.parametrize("writes", [
     'process.stdout.write("a line of the program\\n");',
-    'var _next = nextGeneration; nextGeneration = function () { process.stdout.write("{"); _next(); };',
+    'var _next = nextGeneration;\n'
+    'nextGeneration = function () { process.stdout.write("{"); _next(); };',
 ])
 def test_a_program_that_writes_to_standard_output_runs_as_one_that_does_not(tmp_path, node,
                                                                            writes):

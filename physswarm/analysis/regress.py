@@ -234,8 +234,9 @@ def _check_runs(spec: specfile.SpecFile, baseline: dict) -> None:
         for substrate, run in entry["runs"].items():
             inner = f"{where}, runs '{substrate}'"
             if substrate not in baseline["substrates"]:
+                listed = ", ".join(baseline["substrates"])
                 spec.fail(f"{where}, runs", substrate, f"is not one of the baseline's "
-                                                      f"substrates ({', '.join(baseline['substrates'])})")
+                                                      f"substrates ({listed})")
             if sorted(run["values"]) != metrics:
                 spec.fail(inner, "values", f"must give the scenario's metrics "
                                            f"({', '.join(metrics)})", sorted(run["values"]))

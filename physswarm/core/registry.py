@@ -108,7 +108,8 @@ def _import(path: str, module_name: str, error: type, hint: str):
         _on_path(Path.cwd())  # a bundled controller's or substrate's imports are as they were
     try:
         return importlib.import_module(module_name)
-    except (Exception, SystemExit) as exc:  # the plug-in's own code failed too: name it, without a traceback
+    # the plug-in's own code failed too (sys.exit() included): name it, without a traceback
+    except (Exception, SystemExit) as exc:
         missing = getattr(exc, "name", None) if isinstance(exc, ModuleNotFoundError) else None
         if missing and f"{module_name}.".startswith(f"{missing}."):  # it, not one it imports
             raise error(f"cannot load '{path}': no module '{missing}' in the current folder "
@@ -142,7 +143,8 @@ def _from_file(path: str, file: str, error: type):
     sys.modules[name] = module
     try:
         spec.loader.exec_module(module)
-    except (Exception, SystemExit) as exc:  # the plug-in's own code failed: name it, without a traceback
+    # the plug-in's own code failed (sys.exit() included): name it, without a traceback
+    except (Exception, SystemExit) as exc:
         del sys.modules[name]
         raise error(f"cannot load '{path}': importing {source} raised "
                     f"{type(exc).__name__}: {exc}") from None

@@ -41,9 +41,9 @@ once that move has made two disks overlap, and Pymunk then corrects a fraction
    by the light case with latch_distance = 1.5: a square of modules 1, 2, 3 and 6 with both
    diagonals bonded, 0.064 diameters of overlap at the end of step 37 of seed 2; with
    latch_distance 1.35 and 1.4 no run of seeds 0-2 broke an invariant in 200 steps, with
-   1.45 two of three did, with 1.5 seven of nine). A larger loop's diagonals are longer; the limit holds whatever
-   the stiffness, the damping and the break force (a loaded diagonal breaks only once
-   stretched past break_force / bond_stiffness, after its snap).
+   1.45 two of three did, with 1.5 seven of nine). A larger loop's diagonals are longer.
+   The limit holds whatever the stiffness, the damping and the break force (a loaded
+   diagonal breaks only once stretched past break_force / bond_stiffness, after its snap).
 
 `problem` names the first limit a world's keys break, in one line naming them and saying how
 far they may go. How close the limits are to where runs start to fail is measured by
