@@ -382,3 +382,81 @@ def test_the_report_is_a_table_with_a_line_per_metric_and_a_verdict_line(unchang
     assert len(lines) == len(unchanged_check.rows) + 2
     assert lines[1].startswith("light (lattice)") and "steps_to_light" in lines[1]
     assert lines[-1].startswith("0 regressed") and "check seeds 1000-1007" in lines[-1]
+
+
+# --- a stored run's metrics, read only whole and within its steps ------------------------------
+
+
+def test_a_run_cut_short_in_the_store_is_run_again_not_blamed_on_the_controller(
+        small_baseline, tmp_path, capsys):
+    import shutil
+
+    store = tmp_path / "store"
+    shutil.copytree(small_baseline.parent / "store", store)
+    folder = sorted((store / "runs").iterdir())[0]
+    lines = (folder / "metrics.csv").read_text().splitlines(keepends=True)
+    (folder / "metrics.csv").write_text("".join(lines[:41]))  # cut after step 39, at a row
+    result = assert_no_regression(small_baseline, controller="turing", same_seeds=True,
+                                  store=store, workers=1)
+    assert result.runs == 4 and not result.differences
+    moved = [line for line in capsys.readouterr().err.splitlines() if "not whole" in line]
+    assert len(moved) == 1 and str(folder) in moved[0]
+
+
+CLAIM = """
+[[claim]]
+id = "late"
+source = "a test"
+text = "a shape read after the runs' last step"
+world = "aggregate"
+seeds = 5
+quick_seeds = 5
+min_seeds = 5
+metric = "shape_index@200"
+relation = "below"
+than = 2
+samples = [{}]
+"""
+
+
+@pytest.mark.parametrize("kind, text, names", [
+    ("claims", CLAIM.replace("seeds = 5\n", "steps = 100\nseeds = 5\n", 1),
+     ["claim 'late'", "key 'metric'", "step 200 is beyond the runs' 100 steps"]),
+    ("claims", CLAIM.replace("samples = [{}]", "samples = [{ steps = 150 }]"),
+     ["claim 'late'", "key 'metric'", "step 200 is beyond the runs' 150 steps"]),
+    ("suite", SMALL_SUITE.replace("shape_index@150", "shape_index@151"),
+     ["scenario 'small-aggregate'", "key 'metrics'", "step 151 is beyond the runs' 150 steps"]),
+])
+def test_a_metric_at_a_step_beyond_the_runs_steps_is_refused_naming_file_entry_and_key(
+        tmp_path, kind, text, names):
+    from physswarm.analysis import claims
+
+    path = tmp_path / f"{kind}.toml"
+    path.write_text(text)
+    error = claims.ClaimError if kind == "claims" else suites.SuiteError
+    with pytest.raises(error) as info:
+        claims.load(path) if kind == "claims" else suites.load(str(path))
+    message = str(info.value)
+    assert "\n" not in message and all(name in message for name in [str(path), *names]), message
+
+
+def test_a_metric_past_a_runs_end_is_its_last_row_only_where_it_stopped_at_the_light(tmp_path):
+    from physswarm.analysis.claims import ClaimError, metric_value
+    from physswarm.batch.executor import execute
+    from physswarm.batch.store import RunKey
+    from physswarm.scenario import world as worlds
+
+    near = worlds.load("light", ["R=2", "width=20", "height=20", "start=[12,10]",
+                                 "light_source=[8,10]"])
+    stopped = RunKey.of(near, "lattice", 0, steps=500)
+    capped = RunKey.of(near, "lattice", 0, steps=5, stop_at_light=False)
+    store = Store(tmp_path / "store")
+    execute([stopped, capped], store, Executor(workers=1), progress=False)
+    run = store.get(stopped)
+    assert run.summary["steps_to_light"] == run.summary["steps_run"] < 400
+    assert len(run.rows) == run.summary["steps_run"] + 1  # whole, shorter than its cap
+    # the documented meaning: the group as it reached the light
+    assert metric_value(run, "active@400") == run.rows[-1]["active"]
+    with pytest.raises(ClaimError, match=r"step 400 is beyond the 5 steps of run \w+ \(light, "
+                                         r"lattice, seed 0\)"):
+        metric_value(store.get(capped), "active@400")

@@ -384,3 +384,172 @@ def test_the_sweeps_python_default_substrate_is_the_commands():
 
     keys = batch.plan("light", {}, [0], steps=5, overrides=SMALL)
     assert [k.substrate for k in keys] == [DEFAULT_SUBSTRATE] == ["physics"]
+
+
+# --- a stored run is read only whole, and never replaced under a reader ----------------------
+
+
+def _cut_at_a_row(folder: Path) -> None:
+    lines = (folder / "metrics.csv").read_text().splitlines(keepends=True)
+    (folder / "metrics.csv").write_text("".join(lines[:12]))  # the header and steps 0-10
+
+
+def _cut_mid_row(folder: Path) -> None:
+    text = (folder / "metrics.csv").read_text()
+    (folder / "metrics.csv").write_text(text[: len(text) // 2])
+
+
+def _a_step_lost(folder: Path) -> None:
+    lines = (folder / "metrics.csv").read_text().splitlines(keepends=True)
+    (folder / "metrics.csv").write_text("".join(lines[:5] + lines[6:]))
+
+
+def _metrics_lost(folder: Path) -> None:
+    (folder / "metrics.csv").unlink()
+
+
+def _summary_cut(folder: Path) -> None:
+    text = (folder / "summary.json").read_text()
+    (folder / "summary.json").write_text(text[: len(text) // 2])
+
+
+def _summary_lost(folder: Path) -> None:
+    (folder / "summary.json").unlink()
+
+
+@pytest.mark.parametrize("damage, found", [
+    (_cut_at_a_row, "11 rows (steps 0 to 10), its summary.json 25 steps"),
+    (_cut_mid_row, "(cut short?)"),
+    (_a_step_lost, "25 rows (steps 0 to 25)"),
+    (_metrics_lost, "No such file or directory"),
+    (_summary_cut, "its summary.json is not JSON"),
+    (_summary_lost, "No such file or directory"),
+])
+def test_a_stored_run_that_is_not_whole_is_moved_aside_with_one_line_and_runs_again(
+        tmp_path, capsys, damage, found):
+    store = Store(tmp_path / "store")
+    keys = _keys(seeds=(0, 1), substrates=("lattice",))
+    execute(keys, store, Executor(workers=1), progress=False)
+    whole = _outputs(store, keys)
+    damage(store.folder(keys[0]))
+    capsys.readouterr()
+    assert execute(keys, store, Executor(workers=1), progress=False) == 1  # that one, again
+    lines = [line for line in capsys.readouterr().err.splitlines() if "not whole" in line]
+    assert len(lines) == 1 and found in lines[0], lines
+    assert str(store.folder(keys[0])) in lines[0] and "it runs again" in lines[0]
+    assert _outputs(store, keys) == whole
+    aside = list((tmp_path / "store" / "corrupt").iterdir())
+    assert len(aside) == 1 and f"moved to '{aside[0]}'" in lines[0]
+    assert aside[0].name.startswith(keys[0].digest)
+
+
+def test_a_run_found_not_whole_when_read_is_moved_aside_and_the_error_says_to_run_again(
+        tmp_path):
+    store = Store(tmp_path / "store")
+    keys = _keys(seeds=(0,), substrates=("lattice",))
+    execute(keys, store, Executor(workers=1), progress=False)
+    _cut_at_a_row(store.folder(keys[0]))
+    with pytest.raises(stores.StoreError) as info:
+        store.get(keys[0])  # as `physswarm report` reads a store it does not run
+    message = str(info.value)
+    assert "\n" not in message and "not whole" in message and "run the command again" in message
+    assert not store.folder(keys[0]).exists()
+    assert execute(keys, store, Executor(workers=1), progress=False) == 1
+    assert len(store.get(keys[0]).rows) == 26
+
+
+WRITER = """
+import sys, time
+from physswarm.batch.store import Store
+store = Store(sys.argv[1])
+key = store.keys()[0]
+folder = store.folder(key)
+summary, rows = (folder / "summary.json").read_text(), (folder / "metrics.csv").read_text()
+end = time.monotonic() + float(sys.argv[2])
+while time.monotonic() < end:  # the same run stored again and again, as by a second batch
+    store.put(key, summary, rows, 1.0)
+"""
+
+
+def test_storing_a_stored_run_again_never_hides_it_from_a_reader(tmp_path):
+    store = Store(tmp_path / "store")
+    key = _keys(seeds=(0,), substrates=("lattice",), steps=5)[0]
+    execute([key], store, Executor(workers=1), progress=False)
+    expected = store.get(key).rows
+    writer = subprocess.Popen([sys.executable, "-c", WRITER, str(tmp_path / "store"), "4"],
+                              stderr=subprocess.PIPE, text=True)
+    reads, failed = 0, []
+    while writer.poll() is None:
+        try:
+            assert store.get(key).rows == expected
+        except stores.StoreError as exc:
+            failed.append(str(exc))
+        reads += 1
+    assert writer.returncode == 0, writer.stderr.read()
+    assert reads > 100 and failed == [], (reads, failed[:1])
+    assert not list((tmp_path / "store" / "tmp").iterdir())
+
+
+# --- local workers die with the batch ----------------------------------------------------------
+
+
+def test_a_sweep_killed_with_sigkill_leaves_no_process_behind(tmp_path):
+    """Its forkserver, resource tracker and workers (each with runs of about a minute queued)
+    all end within seconds of the sweep's own end."""
+    sweep = subprocess.Popen(
+        [sys.executable, "-m", "physswarm.cli.main", "sweep", "aggregate", "--grid", "p=8",
+         "--substrate", "lattice", "--seeds", "0-5", "--steps", "40000",
+         "--store", str(tmp_path / "store"), "--out", str(tmp_path / "runs.csv"),
+         "--workers", "2"],
+        cwd=tmp_path, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+        start_new_session=True)
+    deadline = time.time() + 60
+    while len(_session(sweep.pid)) < 5 and time.time() < deadline:  # the sweep and its four
+        time.sleep(0.2)
+    assert len(_session(sweep.pid)) == 5, _session(sweep.pid)
+    time.sleep(2)  # the workers are into their runs
+    os.kill(sweep.pid, signal.SIGKILL)  # the sweep alone, as the OOM killer would
+    sweep.wait()
+    deadline = time.time() + 15
+    while _session(sweep.pid) and time.time() < deadline:
+        time.sleep(0.2)
+    left = _session(sweep.pid)
+    if left:
+        os.killpg(sweep.pid, signal.SIGKILL)
+    assert left == [], f"outlived the sweep: {left}"
+
+
+def _session(sid: int) -> list[str]:
+    """The command lines of the live processes in session `sid`."""
+    found = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+            cmdline = (stat.parent / "cmdline").read_bytes().replace(b"\0", b" ").decode()
+        except OSError:
+            continue
+        if int(fields[3]) == sid and fields[0] != "Z":
+            found.append(cmdline[:80])
+    return found
+
+
+@pytest.mark.parametrize("pidfd", [True, False], ids=["pidfd", "asking"])
+def test_a_worker_dies_with_the_process_it_was_bound_to(pidfd):
+    batch = subprocess.Popen(["sleep", "60"])
+    worker = subprocess.Popen([sys.executable, "-c", f"""
+import os, time
+from physswarm.batch import executor
+{'' if pidfd else 'del os.pidfd_open  # as where the kernel has none'}
+executor.die_with({batch.pid})
+print("bound", flush=True)
+time.sleep(60)
+"""], stdout=subprocess.PIPE, text=True)
+    try:
+        assert worker.stdout.readline() == "bound\n"
+        assert worker.poll() is None  # alive while the batch is
+        batch.kill()
+        batch.wait()
+        assert worker.wait(timeout=15) == -signal.SIGKILL
+    finally:
+        batch.kill()
+        worker.kill()

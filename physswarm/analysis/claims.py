@@ -93,19 +93,32 @@ class Claim:
 
 
 def metric_value(run, metric: str) -> float:
-    """The value of `metric` in a stored run (see the claims file's header)."""
+    """The value of `metric` in a stored run, whole (see the claims file's header). A column
+    at a step past the run's last is its last row only where the run stopped at the light
+    before that step (the group as it reached the light); past the steps a run has otherwise
+    is a `ClaimError` (loading refuses such a metric: a step beyond a claim's steps)."""
     summary = run.summary
     if metric in DERIVED:
         return float(DERIVED[metric](summary))
     if "@" in metric:
         column, _, at = metric.partition("@")
         rows = run.rows
-        row = rows[-1] if at == "end" else next(
-            (r for r in rows if r["step"] == int(at)), rows[-1])
+        if at == "end" or (int(at) > rows[-1]["step"] and _stopped_at_light(run)):
+            return float(rows[-1][column])
+        row = next((r for r in rows if r["step"] == int(at)), None)
+        if row is None:
+            raise ClaimError(f"metric '{metric}': step {at} is beyond the {summary['steps_run']} "
+                             f"steps of run {run.key.digest} ({run.key.world}, "
+                             f"{run.key.substrate}, seed {run.key.seed})")
         return float(row[column])
     if metric == "steps_to_light" and summary[metric] is None:
         return float(summary["steps_run"])  # not reached: it took all its steps
     return float(summary[metric])
+
+
+def _stopped_at_light(run) -> bool:
+    """Did the run end at the light, before its steps were done?"""
+    return bool(run.key.params["stop_at_light"] and run.summary["steps_to_light"] is not None)
 
 
 def read(path: Path | str | None = None) -> tuple[str, str]:
@@ -178,7 +191,7 @@ def _claim(spec: specfile.SpecFile, entry, defaults: dict, index: int) -> Claim:
         fail("paper", "must give one value per sample")
     base = entry.get("set", {})
     steps = given("steps") if "steps" in entry or "steps" in defaults else None
-    built = [_sample(entry, sample, base, fail) for sample in samples]
+    built = [_sample(entry, sample, base, steps, fail) for sample in samples]
     seeds, quick_seeds, min_seeds = given("seeds"), given("quick_seeds"), given("min_seeds")
     panel = entry.get("panel")
     if panel is not None and panel > min(steps or s.world.steps for s in built):
@@ -195,18 +208,18 @@ def _claim(spec: specfile.SpecFile, entry, defaults: dict, index: int) -> Claim:
                  series=series)
 
 
-def _sample(entry: dict, sample: dict, base: dict, fail) -> Sample:
+def _sample(entry: dict, sample: dict, base: dict, steps: int | None, fail) -> Sample:
     """One sample of a claim: its world (the claim's, with the claim's `base` keys and the
-    sample's own) and its metric."""
+    sample's own) and its metric, read within the runs' `steps` (None: the world's)."""
     keys = {k: v for k, v in {**base, **sample}.items() if k != "metric"}
     metric = sample.get("metric", entry.get("metric"))
     if not isinstance(metric, str):
         fail("metric", "missing (give it for the claim or for each sample)")
-    check_metric(metric, fail)
     try:
         world = worlds.load(entry["world"], [f"{k}={worlds.toml_value(v)}" for k, v in keys.items()])
     except worlds.WorldError as exc:
         fail("samples" if sample else "world", str(exc))
+    check_metric(metric, fail, steps or world.steps)
     label = ", ".join(f"{k} = {v}" for k, v in sample.items() if k != "metric") or \
         (metric if "metric" in sample else entry["world"])
     return Sample(world, metric, label)
@@ -218,13 +231,16 @@ _SUMMARY_METRICS = {"steps_to_light", "steps_run", "shape_index_mean", "shape_ra
                     "potential_rho_final", "neighbours_final"}
 
 
-def check_metric(metric: str, fail) -> None:
-    """Call `fail("metric", problem)` unless `metric` names a value `metric_value` reads."""
+def check_metric(metric: str, fail, steps: int) -> None:
+    """Call `fail("metric", problem)` unless `metric` names a value `metric_value` reads from
+    runs of at most `steps` steps."""
     if "@" in metric:
         column, _, at = metric.partition("@")
         if column not in COLUMNS or not (at == "end" or at.isdigit()):
             fail("metric", f"{metric!r}: a metrics column ({', '.join(COLUMNS[1:])}) "
                            f"at a step, as shape_index@200 or active@end")
+        if at != "end" and int(at) > steps:
+            fail("metric", f"{metric!r}: step {at} is beyond the runs' {steps} steps")
     elif metric not in _SUMMARY_METRICS and metric not in DERIVED:
         fail("metric", f"{metric!r} is not a summary field "
                        f"({', '.join(sorted(_SUMMARY_METRICS | set(DERIVED)))}) or column@step")

@@ -140,7 +140,8 @@ def _scenario(spec: specfile.SpecFile, entry, defaults: dict, index: int) -> Sce
     substrates = entry.get("substrates", defaults.get("substrates", list(SUBSTRATES)))
     scenario = Scenario(id=name, text=entry.get("text", ""), world_name=entry["world"],
                         set_keys=set_keys, steps=entry["steps"], substrates=tuple(substrates),
-                        metrics=tuple(_metric(m, defaults, fail) for m in entry["metrics"]))
+                        metrics=tuple(_metric(m, defaults, entry["steps"], fail)
+                                      for m in entry["metrics"]))
     names = [m.name for m in scenario.metrics]
     if len(set(names)) != len(names):
         fail("metrics", "a metric is listed twice")
@@ -151,14 +152,15 @@ def _scenario(spec: specfile.SpecFile, entry, defaults: dict, index: int) -> Sce
     return scenario
 
 
-def _metric(entry: dict, defaults: dict, fail: Callable[[str, str], NoReturn]) -> Metric:
+def _metric(entry: dict, defaults: dict, steps: int,
+            fail: Callable[[str, str], NoReturn]) -> Metric:
     for key in entry:
         if key not in _METRIC_KEYS:
             fail("metrics", f"unknown key '{key}' in a metric")
     metric = entry.get("metric")
     if not isinstance(metric, str):
         fail("metrics", "a metric lacks its name ('metric')")
-    check_metric(metric, lambda key, problem: fail("metrics", problem))
+    check_metric(metric, lambda key, problem: fail("metrics", problem), steps)
     worse = entry.get("worse")
     if worse not in WORSE:
         fail("metrics", f"metric '{metric}': 'worse' must be one of {', '.join(WORSE)}")

@@ -5,7 +5,8 @@ hands it keys.
 Whichever executor runs a key, the run's outputs are the same bytes: the worker returns the
 text of summary.json and metrics.csv and only this process writes the store. A run that was
 interrupted is never stored; Ctrl-C, SIGTERM or SIGHUP stop the batch keeping every run
-finished so far, so starting it again runs only what is missing.
+finished so far, so starting it again runs only what is missing. Local workers die with the
+batch, even one killed by SIGKILL (`die_with`); a Dask cluster's workers are the cluster's.
 """
 
 from __future__ import annotations
@@ -13,9 +14,12 @@ from __future__ import annotations
 import json
 import multiprocessing
 import os
+import select
 import shutil
+import signal
 import sys
 import tempfile
+import threading
 import time
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from contextlib import closing
@@ -124,9 +128,39 @@ def _results(todo: list[RunKey], executor: Executor, media) -> Iterator[tuple[Ru
         yield from _on_local_pool(todo, executor.processes, media)
 
 
+def die_with(pid: int) -> None:
+    """Kill this process when the process `pid` ends, however it ends (SIGKILL too): a pool
+    worker's, with the batch that started it. (Its parent is the forkserver, which lives as
+    long as a worker does, and the worker waits for work from a batch that is gone.) Where
+    the kernel offers no pidfd (not Linux), it asks once a second."""
+    threading.Thread(target=_kill_when_ended, args=(pid,), daemon=True,
+                     name="physswarm-die-with-batch").start()
+
+
+def _kill_when_ended(pid: int) -> None:
+    try:
+        select.select([os.pidfd_open(pid)], [], [])  # readable once the process has ended
+    except ProcessLookupError:
+        pass  # ended already
+    except AttributeError:
+        while _alive(pid):
+            time.sleep(1.0)
+    # (run once the interpreter can: a worker inside a long compiled call dies when it returns)
+    os.kill(os.getpid(), signal.SIGKILL)
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    return True
+
+
 def _on_local_pool(todo, processes: int, media):
     context = multiprocessing.get_context("forkserver")
-    pool = ProcessPoolExecutor(max_workers=min(processes, len(todo)), mp_context=context)
+    pool = ProcessPoolExecutor(max_workers=min(processes, len(todo)), mp_context=context,
+                               initializer=die_with, initargs=(os.getpid(),))
     pending = {pool.submit(execute_key, key, media): key for key in todo}
     order = {key: i for i, key in enumerate(todo)}
     try:

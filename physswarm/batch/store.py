@@ -6,24 +6,37 @@ that was killed resumes by asking the store what is missing. Each run lives in i
 ``STORE/runs/<digest>/`` with ``key.json``, ``summary.json`` and ``metrics.csv``, moved into
 place whole (a folder renamed into the store), so a reader never sees half a run; nothing
 else writes results. An interrupted run is never stored.
+
+A stored run is never replaced: its key determines its bytes, so a second copy of it (the same
+run finished elsewhere, or run again for its media files) only adds the files it lacks. A run
+is read only if whole (`not_whole`); one that is not (a file cut short or lost by hand, a disk
+error) is moved aside into ``STORE/corrupt/``, with one line saying so, and runs again.
 """
 
 from __future__ import annotations
 
+import errno
 import hashlib
 import json
 import os
 import shutil
+import sys
 import uuid
 from dataclasses import dataclass
 from pathlib import Path
 
 from physswarm.batch.closure import code_version
 from physswarm.core import registry
+from physswarm.core.files import advice, in_the_way
 from physswarm.core.metrics import read_metrics
 from physswarm.scenario.world import World
 
 DEFAULT_STORE = Path("runs") / "store"
+#: The files every stored run has; media files (a video, snapshots) may come beside them.
+RUN_FILES = ("key.json", "summary.json", "metrics.csv", "timing.json")
+ELSEWHERE = "give another --store"
+
+
 class StoreError(OSError):
     """A store that cannot be read or written (one line naming the path)."""
 
@@ -86,30 +99,57 @@ class StoredRun:
     rows: list[dict]
 
 
+def not_whole(summary: dict, rows: list[dict]) -> str | None:
+    """Why `rows` are not the whole run that `summary` records (None: they are): a finished
+    run's summary, and a row for every step from the first (0, the start, in physswarm's runs;
+    1 in the published program's, which records no start) to its `steps_run`, in order. A run
+    that stopped at the light has fewer steps than its key's cap, and its `steps_run` says so."""
+    steps_run = summary.get("steps_run")
+    if not isinstance(steps_run, int) or summary.get("interrupted") is not False:
+        return "its summary.json is not a finished run's"
+    steps = [row.get("step") for row in rows]
+    if not steps or steps[0] not in (0, 1) or steps != list(range(steps[0], steps_run + 1)):
+        held = f"steps {steps[0]} to {steps[-1]}" if steps else "no step"
+        return (f"its metrics.csv has {len(steps)} rows ({held}), its summary.json "
+                f"{steps_run} steps")
+    return None
+
+
 class Store:
     """A folder of finished runs, one sub-folder per `RunKey` digest."""
 
     def __init__(self, root: Path | str = DEFAULT_STORE):
         self.root = Path(root)
-        if self.root.exists() and not self.root.is_dir():
-            raise StoreError(f"store '{self.root}' exists and is not a folder")
+        if (blocker := in_the_way(self.root)) is not None:
+            raise StoreError(f"store '{self.root}': '{blocker}' is a file, not a folder")
 
     def folder(self, key: RunKey) -> Path:
         return self.root / "runs" / key.digest
 
     def has(self, key: RunKey, files: tuple[str, ...] = ()) -> bool:
-        """Is the run stored (with these media files too)?"""
+        """Is the run stored whole (with these media files too)? One that is stored but not
+        whole is moved aside (`set_aside`), so that it runs again."""
         folder = self.folder(key)
-        return all((folder / name).is_file() for name in ("summary.json", *files))
+        if not folder.exists():
+            return False
+        try:
+            self._read(key)
+        except _NotWhole as exc:
+            print(f"physswarm: {self.set_aside(key, str(exc))}; it runs again",
+                  file=sys.stderr, flush=True)
+            return False
+        return all((folder / name).is_file() for name in files)
 
     def missing(self, keys: list[RunKey], files: tuple[str, ...] = ()) -> list[RunKey]:
-        """The keys not yet in the store (or stored without `files`), each once, in order."""
+        """The keys not yet in the store whole (or stored without `files`), each once, in
+        order."""
         return [key for key in dict.fromkeys(keys) if not self.has(key, files)]
 
     def put(self, key: RunKey, summary_json: str, metrics_csv: str, seconds: float,
             media: Path | None = None) -> None:
         """Store a finished run and the seconds it took: its outputs (and a folder of media
-        files, moved in) appear in the store at once, or not at all."""
+        files, moved in) appear in the store at once, or not at all. A run already stored
+        whole stays as it is (same key, same bytes) and gains only the media files."""
         final = self.folder(key)
         tmp = self.root / "tmp" / f"{key.digest}-{uuid.uuid4().hex[:8]}"
         try:
@@ -123,22 +163,80 @@ class Store:
                     shutil.move(str(item), tmp / item.name)
                 media.rmdir()
             final.parent.mkdir(parents=True, exist_ok=True)
-            if final.exists():  # a rerun for its media, or the same run finished elsewhere
-                shutil.rmtree(final)
-            os.rename(tmp, final)
+            if not self._moved_in(key, tmp):
+                for item in sorted(tmp.iterdir()):  # each media file whole, by a rename
+                    if item.name not in RUN_FILES:
+                        os.replace(item, final / item.name)
+        except StoreError:
+            raise
         except OSError as exc:
-            raise StoreError(f"cannot write to store '{self.root}': {exc.strerror or exc}") from None
+            raise StoreError(f"cannot store run '{final}': {exc.strerror or exc} "
+                             f"({advice(exc, ELSEWHERE) or ELSEWHERE})") from None
         finally:
             shutil.rmtree(tmp, ignore_errors=True)
 
-    def get(self, key: RunKey) -> StoredRun:
+    def _moved_in(self, key: RunKey, tmp: Path) -> bool:
+        """Rename the run's folder `tmp` into the store, unless the run is there whole (then
+        False); one there but not whole is moved aside first."""
+        if self.folder(key).exists():
+            try:
+                self._read(key)
+                return False
+            except _NotWhole as exc:
+                print(f"physswarm: {self.set_aside(key, str(exc))}", file=sys.stderr, flush=True)
+        try:
+            os.rename(tmp, self.folder(key))
+            return True
+        except OSError as exc:
+            if exc.errno not in (errno.ENOTEMPTY, errno.EEXIST):
+                raise
+            return False  # another process stored it whole just now
+
+    def set_aside(self, key: RunKey, why: str) -> str:
+        """Move a stored run that is not whole into ``STORE/corrupt/`` (where it can be looked
+        at); one line saying what was found and where it went."""
+        folder = self.folder(key)
+        aside = self.root / "corrupt" / f"{key.digest}-{uuid.uuid4().hex[:8]}"
+        try:
+            aside.parent.mkdir(exist_ok=True)
+            os.rename(folder, aside)
+        except FileNotFoundError:
+            return f"run '{folder}' in the store was not whole ({why}); already moved aside"
+        except OSError as exc:
+            raise StoreError(f"run '{folder}' in the store is not whole ({why}) and cannot be "
+                             f"moved aside: {exc.strerror or exc} (remove it by hand)") from None
+        return f"run '{folder}' in the store was not whole ({why}): moved to '{aside}'"
+
+    def _read(self, key: RunKey) -> StoredRun:
         folder = self.folder(key)
         try:
-            summary = json.loads((folder / "summary.json").read_text())
+            text = (folder / "summary.json").read_text()
             rows = read_metrics(folder / "metrics.csv")
-        except (OSError, ValueError) as exc:
-            raise StoreError(f"run '{folder}' in the store cannot be read: {exc}") from None
+        except OSError as exc:
+            raise _NotWhole(f"{exc.strerror}: {exc.filename}") from None
+        except ValueError as exc:
+            raise _NotWhole(str(exc)) from None
+        try:
+            summary = json.loads(text)
+        except ValueError as exc:
+            raise _NotWhole(f"its summary.json is not JSON: {exc}") from None
+        if not isinstance(summary, dict):
+            raise _NotWhole("its summary.json is not a finished run's")
+        if (why := not_whole(summary, rows)) is not None:
+            raise _NotWhole(why)
         return StoredRun(key, summary, rows)
+
+    def get(self, key: RunKey) -> StoredRun:
+        """The stored run of `key`, whole; one that is not is moved aside, and the error says
+        to run the command again, which runs it anew."""
+        if not self.folder(key).exists():
+            raise StoreError(f"run '{self.folder(key)}' is not in the store (run the command "
+                             f"that makes it)")
+        try:
+            return self._read(key)
+        except _NotWhole as exc:
+            raise StoreError(f"{self.set_aside(key, str(exc))}; run the command again to run "
+                             f"it anew") from None
 
     def seconds(self, key: RunKey) -> float:
         """How long the stored run took to run (0 if not recorded)."""
@@ -155,6 +253,10 @@ class Store:
             found.append(RunKey(d["world"], json.dumps(d["params"], sort_keys=True),
                                 d["substrate"], d["seed"], d["code"], d.get("program")))
         return found
+
+
+class _NotWhole(Exception):
+    """A stored run that cannot be read whole (why, in a few words)."""
 
 
 @dataclass(frozen=True)

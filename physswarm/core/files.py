@@ -5,13 +5,17 @@ a reader never sees half a file; a write that fails (a full disk) removes the te
 `Claim` holds an exclusive lock (``flock``) on a file for as long as a run writes somewhere: a
 second run given the same output folder or video refuses at once instead of writing over the
 first. The kernel drops the lock when its process ends, however it ends, so a run that was
-killed leaves no lock that would block the next one.
+killed leaves no lock that would block the next one. `staged` does for a folder of files
+(a report) what `replacing` does for one. A failure names the path the user gave, never a
+temporary one, and `advice` says what to do about it.
 """
 
 from __future__ import annotations
 
+import errno
 import fcntl
 import os
+import shutil
 from contextlib import contextmanager
 from pathlib import Path
 
@@ -33,7 +37,8 @@ def replacing(path: Path, suffix: str = ".tmp"):
         os.replace(tmp, path)
     except OSError as exc:
         tmp.unlink(missing_ok=True)
-        if exc.filename is None:  # a failed write names no file: name the one not written
+        if exc.filename is None or os.fspath(exc.filename) == os.fspath(tmp):
+            # name the file not written, not the temporary one (or none, as a full disk does)
             raise OSError(exc.errno, exc.strerror, str(path)) from exc
         raise
     except BaseException:
@@ -43,9 +48,28 @@ def replacing(path: Path, suffix: str = ".tmp"):
 
 def write_atomic(path: Path, text: str) -> None:
     """Write `text` to `path` (making its folder), whole or not at all."""
-    path.parent.mkdir(parents=True, exist_ok=True)
+    make_folders(Path(path).parent)
     with replacing(path) as tmp:
         tmp.write_text(text)
+
+
+def advice(exc: OSError, elsewhere: str = "write elsewhere") -> str | None:
+    """What to do about a failed write, for the line that reports it: free some space (a full
+    disk) or `elsewhere` (a read-only file system, a file where a folder should be); None for
+    an error this cannot tell."""
+    if exc.errno in (errno.ENOSPC, errno.EDQUOT):
+        return f"free some space there, or {elsewhere}"
+    if exc.errno in (errno.EROFS, errno.ENOTDIR):
+        return elsewhere
+    return None
+
+
+def in_the_way(path: Path) -> Path | None:
+    """The file (not a folder) at `path` or above it that stops `path` being a folder, if any."""
+    for each in (Path(path), *Path(path).parents):
+        if each.exists():
+            return None if each.is_dir() else each
+    return None
 
 
 class Claim:
@@ -105,6 +129,8 @@ FOLDER_LOCK = ".lock"
 def make_folders(folder: Path) -> list[Path]:
     """Create `folder` and any missing parents; returns those created, innermost first."""
     folder = Path(folder)
+    if (blocker := in_the_way(folder)) is not None:  # mkdir would say only "File exists"
+        raise NotADirectoryError(errno.ENOTDIR, "a file, not a folder", str(blocker))
     created = []
     for parent in [folder, *folder.parents]:
         if parent.is_dir():
@@ -136,3 +162,41 @@ def claimed_folder(folder: Path):
             claim.release()
     finally:
         remove_empty(created)
+
+
+@contextmanager
+def staged(folder: Path):
+    """Yield a hidden folder beside `folder` to write many files into. When the block
+    succeeds they move into `folder` (made if missing; each file replaces its namesake, by a
+    rename); when it fails they go, with the folders made for them: nothing is left half
+    written, and an error names the path in `folder`, not the hidden one."""
+    folder = Path(folder)
+    created = make_folders(folder.parent)
+    stage = folder.with_name(f".{folder.name}.{os.getpid()}.tmp")
+    done = False
+    try:
+        stage.mkdir()
+        yield stage
+        _move_into(stage, folder)
+        done = True
+    except OSError as exc:
+        named = os.fspath(exc.filename) if exc.filename is not None else str(stage)
+        if not named.startswith(str(stage)):
+            raise
+        raise OSError(exc.errno, exc.strerror, str(folder) + named[len(str(stage)):]) from exc
+    finally:
+        shutil.rmtree(stage, ignore_errors=True)
+        if not done:
+            remove_empty(created)
+
+
+def _move_into(stage: Path, folder: Path) -> None:
+    if not folder.exists():
+        os.rename(stage, folder)
+        return
+    for item in sorted(stage.rglob("*")):  # a folder before what it holds
+        target = folder / item.relative_to(stage)
+        if item.is_dir():
+            target.mkdir(exist_ok=True)
+        else:
+            os.replace(item, target)

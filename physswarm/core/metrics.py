@@ -8,6 +8,7 @@ tightly as possible on the hex lattice (the N cells nearest a cell centre).
 from __future__ import annotations
 
 import csv
+import io
 from functools import lru_cache
 from pathlib import Path
 
@@ -30,12 +31,13 @@ COLUMNS = ("step", "active", "dormant", "failed", "groups", "small_groups", "pot
 def read_metrics(path: Path) -> list[dict]:
     """The rows of a metrics.csv file (ours has `COLUMNS`, the program's its own) as dicts of
     numbers, whole numbers as ints; ValueError naming the file and line where it is not a table
-    of numbers (a file cut short, say)."""
+    of numbers, or its last line has no end (a file cut short, say)."""
     try:
         with open(path, newline="") as fh:
-            reader = csv.reader(fh)
-            header = next(reader, [])
-            lines = [(reader.line_num, line) for line in reader]
+            text = fh.read()
+        reader = csv.reader(io.StringIO(text))
+        header = next(reader, [])
+        lines = [(reader.line_num, line) for line in reader]
     except (UnicodeDecodeError, csv.Error) as exc:
         raise ValueError(f"'{path}' is not a metrics table: {exc}") from None
     rows = []
@@ -47,6 +49,9 @@ def read_metrics(path: Path) -> list[dict]:
         except ValueError:
             raise ValueError(f"'{path}' line {number} is not a row of {len(header)} numbers "
                              "(cut short?)") from None
+    if text and not text.endswith("\n"):  # a number cut short still reads as one
+        last = text.count("\n") + 1
+        raise ValueError(f"'{path}' line {last} has no end (cut short?)")
     return rows
 
 
