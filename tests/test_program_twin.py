@@ -5,6 +5,7 @@ byte-identity with the clean rules when every key is off."""
 import hashlib
 import os
 import shutil
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -382,6 +383,71 @@ def test_harness_refuses_a_program_without_the_marked_lines(tmp_path, node):
     program.write_text(STAND_IN.replace("var xxx =80;", "var xxx = 81;"))
     with pytest.raises(ProgramError, match="start x"):
         run_program(program, worlds.load("light"), seed=1)
+
+
+@pytest.mark.parametrize("statement, message", [
+    # a line of the program that mentions an error is not the message
+    ('throw new Error("Error: a line of the program");',
+     "the program failed: Error: Error: a line of the program (at {program}:"),
+    ("iterate = undefined.step;", "the program failed: TypeError: Cannot read properties of "
+                                  "undefined (reading 'step') (at {program}:"),
+    ("iterate = = 1;", "the program failed: SyntaxError: Unexpected token '=' (at {program}:"),
+    ('throw "a string";', "the program threw a string"),
+])
+def test_a_programs_javascript_error_is_its_message_and_where(tmp_path, node, statement,
+                                                              message):
+    from physswarm.substrates.program.harness import ProgramError, run_program
+
+    program = tmp_path / "failing.js"
+    program.write_text(STAND_IN.replace("iterate = iterate + 1;", statement))
+    with pytest.raises(ProgramError) as info:
+        run_program(program, worlds.load("light"), seed=1)
+    text = str(info.value)
+    assert "\n" not in text and text.startswith("program driver: "), text
+    assert message.format(program=program) in text, text
+
+
+def test_the_program_stops_when_the_process_that_started_it_is_killed(tmp_path, node):
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    program = tmp_path / "endless.js"  # about a millisecond a step, never at its goal
+    program.write_text(STAND_IN.replace("iterate == 4", "iterate == -1").replace(
+        "iterate = iterate + 1;", "iterate = iterate + 1; for (var z = 0; z < 1e6; z++) {}"))
+    worker = subprocess.Popen([sys.executable, "-c", f"""
+from physswarm.scenario import world as worlds
+from physswarm.substrates.program.harness import run_program
+run_program({str(program)!r}, worlds.load("light", ["steps=1000000"]), seed=1)
+"""])
+    try:
+        deadline = time.time() + 30
+        while not (children := _children(worker.pid)) and time.time() < deadline:
+            time.sleep(0.1)
+        assert len(children) == 1, children
+        worker.kill()  # SIGKILL: no cleanup of its own
+        worker.wait()
+        deadline = time.time() + 15
+        while Path(f"/proc/{children[0]}").exists() and time.time() < deadline:
+            time.sleep(0.1)
+        left = Path(f"/proc/{children[0]}").exists()
+        if left:
+            os.kill(children[0], signal.SIGKILL)
+        assert not left, "the program outlived the process that started it"
+    finally:
+        worker.kill()
+
+
+def _children(pid: int) -> list[int]:
+    found = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            if int(stat.read_text().rsplit(")", 1)[1].split()[1]) == pid:
+                found.append(int(stat.parent.name))
+        except (OSError, ValueError):
+            continue
+    return found
 
 
 # --- the program's runs in the run store and the twin comparison ---------------------------

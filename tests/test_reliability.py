@@ -9,6 +9,7 @@ import errno
 import json
 import os
 import pathlib
+import shutil
 import signal
 import subprocess
 import sys
@@ -34,6 +35,16 @@ def one_line(err: str, *names: str) -> None:
     lines = err.strip().splitlines()
     assert len(lines) == 1, err
     assert "Traceback" not in err and all(name in lines[0] for name in names), err
+
+
+@pytest.fixture(scope="module")
+def battery_store(tmp_path_factory):
+    """A store that holds every run of a small battery (the quick claims, one seed each, on
+    the lattice), and the arguments that ran it."""
+    store = tmp_path_factory.mktemp("battery") / "store"
+    args = ["validate", "--quick", "--seeds", "1", "--no-videos", "--substrate", "lattice"]
+    assert cli.main([*args, "--store", str(store), "--out", str(store.parent / "report")]) == 0
+    return store, args
 
 
 @pytest.fixture
@@ -111,10 +122,71 @@ def test_a_read_only_out_folder_is_one_line_before_the_run(tmp_path, small_disk,
     one_line(capsys.readouterr().err, str(disk / "x"), "Read-only")
 
 
+NODE = pytest.mark.skipif(shutil.which("node") is None and not os.environ.get("CI"),
+                          reason="no Node.js here (apt-get install nodejs)")
+UNDER_A_FILE = "'a_file' is a file, not a folder"
+
+
+# Each case: (the command, its exit status, what its last line names, what it left that it
+# should not have: temporary files, folders made for nothing, a report not written).
+
+def _store_on_a_full_disk(disk, store, args, tmp_path):
+    argv = ["sweep", "aggregate", "--grid", "p=8", "--seeds", "0-3", "--steps", "400",
+            "--substrate", "lattice", "--workers", "1", "--store", str(disk / "st"),
+            "--out", str(tmp_path / "x.csv")]
+    return argv, 2, [f"cannot store run '{disk / 'st' / 'runs'}", "No space left",
+                     "free some space"], lambda: [
+        *(disk / "st" / "tmp").iterdir(),  # the run that did not fit, half written
+        *(run for run in (disk / "st" / "runs").iterdir()
+          if not (run / "timing.json").is_file())]
+
+
+def _report_on_a_full_disk(disk, store, args, tmp_path):
+    return ["report", str(store), "--out", str(disk / "report")], 2, [
+        f"'{disk / 'report'}", "No space left", "free some space"], lambda: list(disk.iterdir())
+
+
+def _validate_on_a_read_only_store_that_holds_every_run(disk, store, args, tmp_path):
+    shutil.copytree(store, disk / "store")
+    subprocess.run(["mount", "-o", "remount,ro", str(disk)], check=True)
+    return [*args, "--store", str(disk / "store"), "--out", str(tmp_path / "report")], 0, [
+        f"its record '{disk / 'store' / 'battery.json'}' is not updated", "Read-only"], \
+        lambda: [] if (tmp_path / "report" / "index.html").is_file() else ["no report"]
+
+
+@pytest.mark.parametrize("case, size", [(_store_on_a_full_disk, "40k"),
+                                        (_report_on_a_full_disk, "12k"),
+                                        (_validate_on_a_read_only_store_that_holds_every_run,
+                                         "2m")])
+def test_a_full_or_read_only_disk_is_one_line_naming_the_path_and_leaves_nothing_behind(
+        tmp_path, small_disk, battery_store, capsys, case, size):
+    """(Needs a tmpfs of its own: where mounting is not allowed, as for a user who is not
+    root, it skips; CI runs as root.)"""
+    disk = small_disk(size)
+    if disk is None:
+        pytest.skip("cannot mount a tmpfs here")
+    argv, status, names, left = case(disk, *battery_store, tmp_path)
+    capsys.readouterr()
+    assert cli.main(argv) == status
+    err = capsys.readouterr().err
+    one_line(err.strip().splitlines()[-1], *names)  # after a progress line per run stored
+    assert "Traceback" not in err and ".tmp" not in err
+    assert left() == []
+
+
 @pytest.mark.parametrize("argv, names", [
-    (["run", "aggregate", "--out", "a_file/sub"], ["'a_file/sub'", "Not a directory"]),
+    (["run", "aggregate", "--out", "a_file/sub"], ["--out 'a_file/sub'", UNDER_A_FILE]),
     (["run", "aggregate", "--steps", "5", "--video", "a_folder/v.mp4"], ["a_folder/v.mp4", "folder"]),
     (["sweep", "aggregate", "--grid", "p=1", "--out", "a_folder"], ["'a_folder'", "folder"]),
+    # refused before a run, not after all of them
+    (["sweep", "aggregate", "--grid", "p=1", "--seeds", "0", "--substrate", "lattice",
+      "--steps", "3", "--out", "a_file/x.csv"], ["--out 'a_file/x.csv'", UNDER_A_FILE]),
+    (["validate", "--quick", "--seeds", "1", "--out", "a_file/report"],
+     ["--out 'a_file/report'", UNDER_A_FILE]),
+    (["sweep", "aggregate", "--grid", "p=1", "--store", "a_file/store", "--out", "x.csv"],
+     ["store 'a_file/store'", UNDER_A_FILE]),
+    pytest.param(["program", "a_folder", "light", "--out", "x.csv"],
+                 ["program file 'a_folder' is a folder"], marks=NODE),
     (["run", "noise.toml"], ["noise.toml", "not a TOML text file"]),
     (["plot", "cut"], ["cut/metrics.csv", "line 4"]),
 ])

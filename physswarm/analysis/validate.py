@@ -10,6 +10,7 @@
 from __future__ import annotations
 
 import csv
+import errno
 import io
 import json
 import sys
@@ -86,19 +87,29 @@ def media_runs(battery: Battery) -> dict[RunKey, tuple[int, ...]]:
 
 
 def run_battery(battery: Battery, store: Store, executor: Executor,
-                media: Media | None = None, progress: bool | None = None) -> float:
+                media: Media | None = None, progress: bool | None = None) -> dict:
     """Run every run the battery needs that the store lacks (and film its media runs);
-    returns the seconds the runs took here. Records the battery in the store."""
+    returns its record (the command, the seconds the runs took here), which it keeps in the
+    store for `recorded_battery`. A store that already held every run may be read-only: then
+    the record is not kept there, and a line says so."""
     started = time.perf_counter()
-    execute(battery.keys(), store, executor, progress=progress, label="validate")
+    ran = execute(battery.keys(), store, executor, progress=progress, label="validate")
     if media is not None:
-        execute(list(media_runs(battery)), store, executor, media=media, progress=progress,
-                label="videos")
+        ran += execute(list(media_runs(battery)), store, executor, media=media,
+                       progress=progress, label="videos")
     elapsed = time.perf_counter() - started
     record = {**battery.as_dict(), "command": " ".join(["physswarm", *sys.argv[1:]]),
               "seconds": elapsed, "finished": time.strftime("%Y-%m-%d %H:%M:%S %Z")}
-    write_atomic(store.root / BATTERY_FILE, json.dumps(record, indent=2) + "\n")
-    return elapsed
+    path = store.root / BATTERY_FILE
+    try:
+        write_atomic(path, json.dumps(record, indent=2) + "\n")
+    except OSError as exc:
+        if ran or exc.errno not in (errno.EROFS, errno.EACCES, errno.EPERM):
+            raise
+        print(f"physswarm: the store held every run; its record '{path}' is not updated "
+              f"({exc.strerror}), so 'physswarm report {store.root}' shows the battery it "
+              f"last recorded", file=sys.stderr)
+    return record
 
 
 def recorded_battery(store: Store) -> tuple[Battery, dict]:

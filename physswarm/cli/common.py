@@ -8,6 +8,7 @@ import errno
 from pathlib import Path
 
 from physswarm.core import registry
+from physswarm.core.files import advice, in_the_way
 from physswarm.scenario import world as worlds
 
 CONTROLLER_HELP = (f"the module program: {', '.join(registry.BUNDLED)}, module:Class (from the "
@@ -87,15 +88,23 @@ def executor(args):
 
 
 def out_folder(out: Path) -> None:
-    """Refuses an --out folder that exists as a file."""
-    if out.exists() and not out.is_dir():
-        raise UsageError(f"--out '{out}' exists and is not a folder")
+    """Refuses, before anything runs, an --out folder that cannot be made: a file is there,
+    or above it."""
+    _no_file_in_the_way(out, out)
 
 
 def csv_file(out: Path) -> None:
-    """Refuses an --out CSV file that is a folder."""
+    """Refuses, before anything runs, an --out CSV file that is a folder or whose folder
+    cannot be made."""
     if out.is_dir():
         raise UsageError(f"--out '{out}' is a folder: give a CSV file")
+    _no_file_in_the_way(out, out.parent)
+
+
+def _no_file_in_the_way(out: Path, folder: Path) -> None:
+    if (blocker := in_the_way(folder)) is not None:
+        raise UsageError(f"--out '{out}': '{blocker}' is a file, not a folder (give another "
+                         f"--out)")
 
 
 def os_error_text(exc: OSError) -> str:
@@ -105,4 +114,5 @@ def os_error_text(exc: OSError) -> str:
     if exc.filename is None:
         return str(exc)
     paths = f"'{exc.filename}'" + (f" -> '{exc.filename2}'" if exc.filename2 else "")
-    return f"{paths}: {exc.strerror or exc}"
+    hint = advice(exc)
+    return f"{paths}: {exc.strerror or exc}" + (f" ({hint})" if hint else "")

@@ -48,27 +48,33 @@ def cmd_validate(args) -> int:
         from physswarm.media.report import media_for
 
         media = media_for(battery)
-    validate.run_battery(battery, store, runner, media=media)
-    return _write_report(store, args.out)
+    record = validate.run_battery(battery, store, runner, media=media)
+    return _write_report(store, battery, record, args.out)
 
 
 def cmd_report(args) -> int:
+    from physswarm.analysis import validate
     from physswarm.batch.store import Store
 
     if not (args.store / "runs").is_dir():
         raise UsageError(f"'{args.store}' is not a run store (no runs/ folder)")
     out_folder(args.out)
-    return _write_report(Store(args.store), args.out)
+    store = Store(args.store)
+    return _write_report(store, *validate.recorded_battery(store), args.out)
 
 
-def _write_report(store, out: Path) -> int:
+def _write_report(store, battery, record: dict, out: Path) -> int:
+    """Write the battery's report to `out` whole (in a folder beside it, moved in), or
+    nothing."""
+    from physswarm.core.files import staged
     from physswarm.media import report
     from physswarm.analysis import validate
 
-    battery, record = validate.recorded_battery(store)
     results = validate.evaluate(battery, store)
-    validate.write_tables(results, out)
-    page = report.build(results, battery, record, store, out)
+    with staged(out) as stage:
+        validate.write_tables(results, stage)
+        report.build(results, battery, record, store, stage)
+    page = out / "index.html"
     width = max(len(r["id"]) for r in results)
     for r in results:
         verdicts = "  ".join(f"{s}: {e['verdict']['verdict']:12s}"

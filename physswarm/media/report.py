@@ -16,7 +16,7 @@ import numpy as np
 
 import physswarm
 from physswarm.analysis import validate
-from physswarm.core.files import write_atomic
+from physswarm.core.files import replacing, write_atomic
 from physswarm.batch.store import RunKey, Store
 
 SUBSTRATE_COLOURS = {"lattice": "#1f77b4", "physics": "#ff7f0e"}
@@ -129,10 +129,8 @@ def _figure(width: float, height: float):
 
 
 def _save(fig, out: Path, name: str) -> dict:
-    path = out / "figures" / name
-    tmp = path.with_name(f".{path.stem}.tmp.png")
-    fig.savefig(tmp, format="png")
-    tmp.replace(path)
+    with replacing(out / "figures" / name, ".tmp.png") as tmp:
+        fig.savefig(tmp, format="png")
     return {"path": f"figures/{name}", "alt": name}
 
 

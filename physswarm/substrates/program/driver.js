@@ -9,7 +9,7 @@
 // the program's goal step, the active modules at the start and, per step, the active and
 // dormant module counts and its raw shape figure (CalShape). A parameter line that is not
 // found is an error naming it: a different version of the program is refused rather than run
-// with the wrong case.
+// with the wrong case. It stops when the process that started it (CONFIG's `parent`) ends.
 "use strict";
 const fs = require("fs");
 const vm = require("vm");
@@ -18,6 +18,16 @@ function fail(message) {
   process.stderr.write(`program driver: ${message}\n`);
   process.exit(2);
 }
+
+// An error the program throws (or a syntax error in it) is one line: its message and where,
+// the program's line nearest the error in its stack ("at f (PROGRAM.js:12:5)", or for a
+// syntax error the stack's first line, "PROGRAM.js:12").
+process.on("uncaughtException", (error) => {
+  if (!(error instanceof Error)) fail(`the program threw ${String(error)}`);
+  const line = String(error.stack || "").split("\n").find((l) => l.includes(programPath));
+  const where = line ? line.trim().replace(/^at (.*\()?/, "").replace(/\)$/, "") : "";
+  fail(`the program failed: ${error.name}: ${error.message}` + (where ? ` (at ${where})` : ""));
+});
 
 // sfc32 seeded through splitmix32: a small, good generator with 2^-32 resolution.
 function seededRandom(seed) {
@@ -120,6 +130,8 @@ const activeInitial = count(2);
 const active = [], dormant = [], shapeRaw = [], centroid = [centroidX()];
 let goalStep = null;
 for (let t = 1; t <= config.steps; t++) {
+  // the process that started this one has ended (a batch killed): nobody reads what follows
+  if (config.parent && process.ppid !== config.parent) fail("the process that started it has ended");
   const [goal, step] = stepOnce();
   active.push(count(2));
   dormant.push(count(1));

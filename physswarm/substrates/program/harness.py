@@ -13,6 +13,7 @@ a module is there, as our runs count it (`program_goal_step` keeps g).
 from __future__ import annotations
 
 import json
+import os
 import shutil
 import signal
 import subprocess
@@ -66,11 +67,20 @@ def check_runnable(program: Path, plans) -> None:
     if shutil.which("node") is None:
         raise worlds.WorldError("the program substrate needs Node.js ('node') on the PATH "
                                 "(apt-get install nodejs)")
-    if not Path(program).is_file():
-        raise worlds.WorldError(f"program file '{program}' does not exist")
+    if (why := _not_a_program(program)) is not None:
+        raise worlds.WorldError(why)
     for world, overrides in plans:
         if (why := refusal(world, overrides)) is not None:
             raise worlds.WorldError(why)
+
+
+def _not_a_program(program: Path) -> str | None:
+    """Why `program` is not a file to run (None: it is)."""
+    if Path(program).is_dir():
+        return f"program file '{program}' is a folder: give the program's .js file"
+    if not Path(program).is_file():
+        return f"program file '{program}' does not exist"
+    return None
 
 
 def case_config(world: World, seed: int) -> dict:
@@ -87,10 +97,11 @@ def run_program(program: Path, world: World, seed: int, node: str | None = None)
     node = node or shutil.which("node")
     if node is None:
         raise ProgramError("Node.js ('node') is not on the PATH")
-    if not Path(program).is_file():
-        raise ProgramError(f"program file '{program}' does not exist")
+    if (why := _not_a_program(program)) is not None:
+        raise ProgramError(why)
     with tempfile.NamedTemporaryFile("w", suffix=".json", delete=False) as fh:
-        json.dump(case_config(world, seed), fh)
+        # the driver stops when this process ends (a killed batch's worker)
+        json.dump({**case_config(world, seed), "parent": os.getpid()}, fh)
         config_path = fh.name
     try:
         done = subprocess.run([node, str(DRIVER), str(program), config_path],
@@ -100,11 +111,11 @@ def run_program(program: Path, world: World, seed: int, node: str | None = None)
     if done.returncode < 0:
         raise ProgramStopped(-done.returncode)
     if done.returncode != 0:
+        # the driver's one line (a program's error too), else Node's own last line
         lines = done.stderr.strip().splitlines()
-        # the driver's own one-line message, else the JavaScript error, else the status
         ours = [line for line in lines if line.startswith("program driver:")]
-        errors = [line for line in lines if "Error" in line]
-        raise ProgramError((ours or errors or [f"driver exited with status {done.returncode}"])[0])
+        raise ProgramError((ours or [f"driver exited with status {done.returncode}"
+                                     + (f": {lines[-1]}" if lines else "")])[0])
     return summarise(json.loads(done.stdout))
 
 
