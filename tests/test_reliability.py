@@ -341,6 +341,78 @@ def test_a_stopped_sweep_keeps_only_the_runs_it_completed(tmp_path, signum, work
         assert [r["seed"] for r in csv.DictReader(fh)] == [str(s) for s in range(10)]
 
 
+STUCK = """
+from pathlib import Path
+
+from physswarm.controllers.turing import TuringController
+
+
+class Stuck(TuringController):
+    \"\"\"Moves for two control steps, then loops for ever in Python.\"\"\"
+
+    steps = 0
+
+    def draw_move_noise(self, rng, n):
+        Stuck.steps += 1  # once a control step
+        return super().draw_move_noise(rng, n)
+
+    def moves(self, view, channel, potential_of, noise):
+        if Stuck.steps > 2:
+            Path("stuck").touch()
+            while True:
+                pass
+        return super().moves(view, channel, potential_of, noise)
+"""
+
+
+@pytest.mark.parametrize("argv, signals, status", [
+    (["run", "aggregate", "--out", "run", "--quiet"], (signal.SIGINT, signal.SIGINT), 130),
+    (["run", "aggregate", "--out", "run", "--quiet"], (signal.SIGINT, signal.SIGTERM),
+     128 + signal.SIGTERM),
+    (["run", "aggregate", "--out", "run", "--quiet"], (signal.SIGTERM, signal.SIGHUP),
+     128 + signal.SIGHUP),
+    (["sweep", "aggregate", "--grid", "p=8", "--seeds", "0", "--workers", "1", "--store",
+      "store", "--out", "x.csv"], (signal.SIGINT, signal.SIGINT), 130),
+])
+def test_a_second_signal_ends_a_run_whose_controller_never_returns(tmp_path, argv, signals,
+                                                                   status):
+    """The first signal asks for a stop after the control step under way, which never ends;
+    the second ends it at once, keeping what was done: a run's outputs are written within the
+    issue's 2 s (the interpreter's own exit, numba's teardown, takes about a second more on
+    a busy machine; the code before this never ended at all)."""
+    (tmp_path / "stuck.py").write_text(STUCK)
+    proc = subprocess.Popen(command(*argv, "--substrate", "lattice", "--controller",
+                                    "stuck.py:Stuck"),
+                            cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True, preexec_fn=default_signals)
+    try:
+        deadline = time.monotonic() + 60
+        while not (tmp_path / "stuck").exists() and time.monotonic() < deadline:
+            time.sleep(0.05)
+        proc.send_signal(signals[0])
+        with pytest.raises(subprocess.TimeoutExpired):
+            proc.wait(timeout=1)  # asked to stop after the step: the step never ends
+        proc.send_signal(signals[1])
+        cut = time.monotonic()
+        while (argv[0] == "run" and not (tmp_path / "run" / "summary.json").exists()
+               and time.monotonic() < cut + 2):
+            time.sleep(0.01)
+        assert argv[0] != "run" or (tmp_path / "run" / "summary.json").exists()
+        _, err = proc.communicate(timeout=30)
+    finally:
+        proc.kill()
+    assert proc.returncode == status, err
+    assert "Traceback" not in err
+    if argv[0] == "run":  # what was done is kept
+        summary = json.loads((tmp_path / "run" / "summary.json").read_text())
+        assert summary["interrupted"] and summary["signal"] == signal.Signals(signals[1]).name
+        assert summary["steps_run"] == 2
+        assert len((tmp_path / "run" / "metrics.csv").read_text().splitlines()) == 1 + 3
+    else:
+        one_line(err.splitlines()[-1], "stopped after 0 of 1 runs")
+        assert not list((tmp_path / "store").glob("runs/*"))
+
+
 # --- what a summary and a sweep row record --------------------------------------------------
 
 

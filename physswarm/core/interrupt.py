@@ -3,7 +3,10 @@
 Ctrl-C (SIGINT), `timeout`, a batch scheduler's time limit or `docker stop` (SIGTERM) and a
 closed terminal (SIGHUP) all mean "stop now and keep what you made". Within `stop_on_signals`
 each raises `Interrupted` (a KeyboardInterrupt, so code that handles Ctrl-C handles all three);
-a run notes them instead (`stop_signals_noted`) and stops after the control step under way.
+a run notes them instead (`stop_signals_noted`) and stops after the control step under way,
+unless a second one comes while the step is still under way (a controller stuck in a loop):
+that one raises at once, if Python code is running. (Inside compiled code, a numba kernel or a
+C library, Python runs no handler until the call returns: a hang there stops only at SIGKILL.)
 The command then exits with status 128 + the signal's number, as a shell reports a process
 killed by it. A signal that is ignored when the block starts (a background job's SIGINT,
 ``nohup``'s SIGHUP) stays ignored.
@@ -70,14 +73,27 @@ class Noted:
     """The first stop signal that came while it was being noted (None: none)."""
 
     signum: int | None = None
+    cuttable: bool = False  # within `cut_short`
+
+    @contextmanager
+    def cut_short(self):
+        """Within the block a stop signal after the first raises `Interrupted` at once: for
+        work that may be abandoned half done (a control step, whose state nobody reads after
+        a stop), so that a second Ctrl-C ends a step that does not end by itself."""
+        self.cuttable = True
+        try:
+            yield
+        finally:
+            self.cuttable = False
 
 
 @contextmanager
 def stop_signals_noted():
     """Within the block a stop signal does not raise: the first one is noted in the yielded
-    `Noted`, for the code to act on where it is safe to stop. (Raised from a handler that
-    Python runs inside compiled code, numba's or Pymunk's, it would come out as a
-    SystemError, with the compiled call half done.) Ignored signals stay ignored."""
+    `Noted`, for the code to act on where it is safe to stop; a later one raises only within
+    its `cut_short`. (Raised from a handler that Python runs inside compiled code, numba's or
+    Pymunk's, it would come out as a SystemError, with the compiled call half done.) Ignored
+    signals stay ignored."""
     noted = Noted()
     if not _in_main_thread():
         yield noted
@@ -86,6 +102,9 @@ def stop_signals_noted():
     def note(signum, frame):
         if noted.signum is None:
             noted.signum = signum
+        elif noted.cuttable:
+            noted.cuttable = False  # one raise: the code that handles it is not cut again
+            raise Interrupted(signum)
 
     previous = {}
     try:

@@ -3,8 +3,9 @@
 `run` steps a substrate, records one metrics row per control step, hands every snapshot to the
 observers (video, snapshots), and writes ``summary.json`` and ``metrics.csv``. Outputs are
 written whole or not at all (temporary file, then rename); an interrupted run (SIGINT,
-SIGTERM, SIGHUP) still writes what it did, with ``"interrupted": true`` in the summary, and
-so does a run stopped by a violated invariant (``--check``).
+SIGTERM, SIGHUP; a second one cuts the control step under way short) still writes what it did,
+with ``"interrupted": true`` in the summary, and so does a run stopped by a violated invariant
+(``--check``).
 """
 
 from __future__ import annotations
@@ -77,18 +78,21 @@ def run(world: World, substrate: str = DEFAULT_SUBSTRATE, seed: int = 0, steps: 
     bar = None
     unfinished = True
     # A stop signal is acted on between control steps: raised inside a step, from within
-    # numba's or Pymunk's compiled code, it would come out as a SystemError.
+    # numba's or Pymunk's compiled code, it would come out as a SystemError. A second one
+    # cuts the step under way short (a controller that never returns), which is never recorded.
     with stop_signals_noted() as stop:
         try:  # from here on, whatever happens, the observers are closed (videos finished)
             try:
-                sub = make_substrate(substrate, world, rng)
+                with stop.cut_short():
+                    sub = make_substrate(substrate, world, rng)
                 checker = registry.substrate(substrate).checker(sub) if check else None
                 snap = _record(sub, 0, rows, observers, checker)
                 bar = _progress_bar(steps, world.name, substrate, progress)
                 for step in range(1, steps + 1):
                     if stop.signum is not None:
                         break
-                    sub.step(rng)
+                    with stop.cut_short():
+                        sub.step(rng)
                     snap = _record(sub, step, rows, observers, checker)
                     if bar is not None:
                         bar.update(1)
