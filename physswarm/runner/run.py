@@ -63,9 +63,9 @@ def run(world: World, substrate: str = DEFAULT_SUBSTRATE, seed: int = 0, steps: 
 
     With `check`, the invariants (`physswarm.core.invariants`) are checked after every control
     step; a violation ends the run there, recorded in the summary's ``violation``. A stop
-    signal (`physswarm.core.interrupt`) ends it after the step under way, with ``"interrupted":
-    true``. Either way what was done is written; only a stop before the start was recorded
-    propagates.
+    signal (`physswarm.core.interrupt`) ends it after the step under way (a second one, at
+    once), with ``"interrupted": true``. Either way what was done is written; only a stop
+    before the start was recorded propagates.
     """
     steps = world.steps if steps is None else steps
     stop_at_light = world.stop_at_light if stop_at_light is None else stop_at_light
@@ -79,7 +79,7 @@ def run(world: World, substrate: str = DEFAULT_SUBSTRATE, seed: int = 0, steps: 
     unfinished = True
     # A stop signal is acted on between control steps: raised inside a step, from within
     # numba's or Pymunk's compiled code, it would come out as a SystemError. A second one
-    # cuts the step under way short (a controller that never returns), which is never recorded.
+    # cuts the step under way short (a controller that never returns): it is not recorded.
     with stop_signals_noted() as stop:
         try:  # from here on, whatever happens, the observers are closed (videos finished)
             try:
@@ -94,10 +94,7 @@ def run(world: World, substrate: str = DEFAULT_SUBSTRATE, seed: int = 0, steps: 
                     with stop.cut_short():
                         sub.step(rng)
                     snap = _record(sub, step, rows, observers, checker)
-                    if bar is not None:
-                        bar.update(1)
-                        if step % 50 == 0:
-                            bar.set_postfix(active=rows[-1]["active"], groups=rows[-1]["groups"])
+                    _show(bar, step, rows[-1])
                     if stop_at_light and rows[-1]["light_reached"]:
                         break
             except (KeyboardInterrupt, invariants.Violation) as exc:
@@ -149,6 +146,14 @@ def _summary(world: World, substrate: str, seed: int, steps: int, stop_at_light:
         "signal": signal.Signals(signal_of(ended)).name if interrupted else None,
         "violation": str(ended) if isinstance(ended, invariants.Violation) else None,
     }
+
+
+def _show(bar, step: int, row: dict) -> None:
+    """Advance the progress bar (if any) past `step`, with the counts every 50 steps."""
+    if bar is not None:
+        bar.update(1)
+        if step % 50 == 0:
+            bar.set_postfix(active=row["active"], groups=row["groups"])
 
 
 def _progress_bar(total: int, world: str, substrate: str, enabled: bool):
