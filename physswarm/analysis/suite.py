@@ -145,7 +145,8 @@ def _scenario(spec: specfile.SpecFile, entry, defaults: dict, index: int) -> Sce
     substrates = entry.get("substrates", defaults.get("substrates", list(SUBSTRATES)))
     scenario = Scenario(id=name, text=entry.get("text", ""), world_name=entry["world"],
                         set_keys=set_keys, steps=entry["steps"], substrates=tuple(substrates),
-                        metrics=tuple(_metric(spec, f"scenario '{name}'", m, defaults)
+                        metrics=tuple(_metric(spec, f"scenario '{name}'", m, defaults,
+                                              entry["steps"])
                                       for m in entry["metrics"]))
     names = [m.name for m in scenario.metrics]
     if len(set(names)) != len(names):
@@ -157,12 +158,14 @@ def _scenario(spec: specfile.SpecFile, entry, defaults: dict, index: int) -> Sce
     return scenario
 
 
-def _metric(spec: specfile.SpecFile, where: str, entry: dict, defaults: dict) -> Metric:
+def _metric(spec: specfile.SpecFile, where: str, entry: dict, defaults: dict, steps: int
+            ) -> Metric:
     """One metric of the scenario at `where` (its table checked by the loader): a value
-    `metric_value` reads, and a tolerance a change can exceed on the worse side."""
+    `metric_value` reads from runs of `steps` steps, and a tolerance a change can exceed on
+    the worse side."""
     metric = entry["metric"]
     inner = f"{where}, metrics '{metric}'"
-    check_metric(metric, lambda key, problem: spec.fail(inner, key, problem))
+    check_metric(metric, lambda key, problem: spec.fail(inner, key, problem), steps)
     tolerance = entry.get("tolerance", defaults.get("tolerance"))
     if tolerance is None:
         spec.fail(inner, "tolerance", "missing (give it for the metric or in [defaults])")
