@@ -215,7 +215,7 @@ def _sample(entry: dict, sample: dict, base: dict, fail) -> Sample:
 _SUMMARY_METRICS = {"steps_to_light", "steps_run", "shape_index_mean", "shape_raw_mean",
                     "active_final", "dormant_final", "groups_final", "large_groups_final",
                     "small_groups_final", "moves_per_step", "moves_started_per_step",
-                    "potential_rho_final", "neighbours_final"}
+                    "potential_rho_final", "neighbours_final", "largest_group_final"}
 
 
 def check_metric(metric: str, fail) -> None:

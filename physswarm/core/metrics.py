@@ -141,11 +141,13 @@ def potential_rho(positions: np.ndarray, potential: np.ndarray) -> float:
 def final(snapshot: Snapshot) -> dict:
     """Run-level figures of the last snapshot that the per-step rows do not hold."""
     active = snapshot.active
+    sizes = group_sizes(snapshot)
     return {
         "potential_rho_final": potential_rho(snapshot.positions[active],
                                              snapshot.potential[active]),
         # a net (Fig. 10B) has thin strands: fewer neighbours per module than round spots
         "neighbours_final": 2.0 * len(snapshot.contacts) / max(int(active.sum()), 1),
+        "largest_group_final": int(sizes[0]) if sizes.size else 0,
     }
 
 
