@@ -302,7 +302,7 @@ class Check:
     def report(self) -> str:
         """The table (or the first difference) and a one-line verdict."""
         lines = [f"note: {n}" for n in self.notes]
-        seeds = _seed_range(self.seeds)
+        seeds = seed_range(self.seeds)
         if self.same_seeds:
             if self.differences:
                 lines.append(f"{len(self.differences)} of {self.runs} runs differ from the "
@@ -316,7 +316,7 @@ class Check:
         lines.append(f"{len(self.regressed)} regressed, {changed} changed of {len(self.rows)} "
                      f"comparisons (Mann-Whitney, Holm, family-wise alpha "
                      f"{self.alpha:g}); check seeds {seeds}, baseline seeds "
-                     f"{_seed_range(self.baseline['seeds'])}")
+                     f"{seed_range(self.baseline['seeds'])}")
         return "\n".join(lines)
 
     @property
@@ -324,7 +324,8 @@ class Check:
         return _suite_of(self.baseline).alpha
 
 
-def _seed_range(seeds: list[int]) -> str:
+def seed_range(seeds: list[int]) -> str:
+    """Seeds as a range (0-7) where they are one, else as a list."""
     contiguous = seeds == list(range(seeds[0], seeds[0] + len(seeds)))
     return f"{seeds[0]}-{seeds[-1]}" if contiguous and len(seeds) > 1 else \
         ",".join(map(str, seeds))

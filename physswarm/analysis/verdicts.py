@@ -82,6 +82,11 @@ def compare(a: np.ndarray, b: np.ndarray) -> tuple[str, float, float, float, flo
     return ("median difference", *_bootstrap(_medians_difference, [a, b]), 0.0)
 
 
+def median_difference(a: np.ndarray, b: np.ndarray) -> tuple[float, float, float]:
+    """(estimate, low, high): the median of a minus the median of b, with its bootstrap interval."""
+    return _bootstrap(_medians_difference, [np.asarray(a, float), np.asarray(b, float)])
+
+
 def mann_whitney_p(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Two-sided Mann-Whitney p of two samples along the last axis (1 where either is empty or
     every value ties); leading axes are independent pairs of samples (float for 1-d input)."""

@@ -12,6 +12,8 @@
     physswarm sweep WORLD --grid KEY=V1,V2,... [--seeds 0-4] [--substrate lattice,physics]
                         [--controller NAME] [--steps N] [--set KEY=VALUE ...] --out FILE.csv
                         [--program PROGRAM.js (with --substrate program)]
+    physswarm compare WORLD --controller A --controller B [...] [--substrate lattice,physics]
+                        [--seeds 0-9] [--steps N] [--set KEY=VALUE ...] --out DIR
     physswarm regress record [--controller NAME] [--suite quick|full|FILE] [--seeds N]
                         [--substrate lattice,physics] --out BASELINE.json
     physswarm regress check --baseline BASELINE.json [--controller NAME] [--same-seeds]
@@ -40,14 +42,14 @@ import os
 import signal
 import sys
 
-from physswarm.cli import (media, program, regress, robustness, run, store, sweep, validate,
-                           worlds)
+from physswarm.cli import (compare, media, program, regress, robustness, run, store, sweep,
+                           validate, worlds)
 from physswarm.cli.common import Parser, UsageError, os_error_text
 from physswarm.core.interrupt import exit_status, signal_of, stop_on_signals
 
 #: The subcommand modules, in the order the help lists them; each adds its parser(s), whose
 #: defaults name the function that carries the subcommand out (``handler``).
-SUBCOMMANDS = (run, media, sweep, robustness, validate, regress, program, worlds, store)
+SUBCOMMANDS = (run, media, sweep, compare, robustness, validate, regress, program, worlds, store)
 
 
 def build_parser() -> argparse.ArgumentParser:

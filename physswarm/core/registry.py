@@ -60,6 +60,17 @@ def controller_class(name: str) -> type[Controller]:
     return cls
 
 
+def controller_label(name: str) -> str:
+    """What runs of controller `name` (a world's ``controller`` value) are labelled by: its
+    class's ``name``, unless that is missing or another class's bundled name (a subclass that
+    kept its parent's), where `name` itself tells it apart."""
+    label = getattr(controller_class(name), "name", None)
+    if (not isinstance(label, str) or not label
+            or (label in BUNDLED and controller_class(label) is not controller_class(name))):
+        return name
+    return label
+
+
 def _path(name: str, bundled: dict[str, str], group: str, what: str, error: type) -> str:
     """The ``module:Name`` that `name` stands for: bundled, given as such, or an entry point."""
     if name in bundled:

@@ -17,6 +17,8 @@ import numpy as np
 import physswarm
 from physswarm.analysis import validate
 from physswarm.core.files import write_atomic
+from physswarm.analysis import compare
+from physswarm.analysis.regress import seed_range
 from physswarm.batch.store import RunKey, Store
 
 SUBSTRATE_COLOURS = {"lattice": "#1f77b4", "physics": "#ff7f0e"}
@@ -54,8 +56,6 @@ def media_for(battery: validate.Battery):
 def build(results: list[dict], battery: validate.Battery, record: dict, store: Store,
           out: Path) -> Path:
     """Write DIR/index.html with its figures (DIR/figures) and videos (DIR/videos)."""
-    from jinja2 import Environment, PackageLoader, select_autoescape
-
     out.mkdir(parents=True, exist_ok=True)
     (out / "figures").mkdir(exist_ok=True)
     (out / "videos").mkdir(exist_ok=True)
@@ -73,10 +73,7 @@ def build(results: list[dict], battery: validate.Battery, record: dict, store: S
         sections.append({**r, "figures": figures,
                          "videos": videos.get(claim.world_name, []) if first == claim.id else [],
                          "videos_in": None if first == claim.id else first})
-    env = Environment(loader=PackageLoader("physswarm.media", "templates"),
-                      autoescape=select_autoescape(["html", "j2"]))
-    env.filters["num"] = _number
-    page = env.get_template("report.html.j2").render(
+    page = _environment().get_template("report.html.j2").render(
         sections=sections, substrates=battery.substrates, record=record,
         version=physswarm.__version__, quick=battery.quick,
         code="; ".join(f"{s} {', '.join(sorted({k.code for k in battery.keys() if k.substrate == s}))}"
@@ -84,6 +81,16 @@ def build(results: list[dict], battery: validate.Battery, record: dict, store: S
         totals=_totals(results, battery.substrates))
     write_atomic(out / "index.html", page)
     return out / "index.html"
+
+
+def _environment():
+    """The Jinja2 environment of the page templates (templates/, which extend base.html.j2)."""
+    from jinja2 import Environment, PackageLoader, select_autoescape
+
+    env = Environment(loader=PackageLoader("physswarm.media", "templates"),
+                      autoescape=select_autoescape(["html", "j2"]))
+    env.filters["num"] = _number
+    return env
 
 
 def _number(value, digits: int = 3) -> str:
@@ -209,3 +216,39 @@ def _panels(claim, battery: validate.Battery, store: Store, out: Path) -> list[d
             continue
         figures.append({"path": f"figures/{name}", "alt": html.escape(name)})
     return figures
+
+
+def comparison_page(comparison: compare.Comparison, command: str, out: Path) -> Path:
+    """Write DIR/index.html: the comparison's table (as `compare.table` prints it), every seed's
+    value of each metric per controller (DIR/figures/compare-SUBSTRATE.png) and its provenance."""
+    (out / "figures").mkdir(parents=True, exist_ok=True)
+    figures = [_comparison_figure(comparison, substrate, out)
+               for substrate in comparison.substrates]
+    rows = [{"substrate": r.substrate, "metric": compare.METRICS[r.metric], "label": r.label,
+             **compare.cells(r)} for r in comparison.rows]
+    page = _environment().get_template("compare.html.j2").render(
+        c=comparison, rows=rows, figures=figures, command=command,
+        version=physswarm.__version__, seeds=seed_range(list(comparison.seeds)),
+        light="steps_to_light" in {r.metric for r in comparison.rows},
+        names=dict(zip(comparison.labels, comparison.controllers)))
+    write_atomic(out / "index.html", page)
+    return out / "index.html"
+
+
+def _comparison_figure(comparison: compare.Comparison, substrate: str, out: Path) -> dict:
+    """Per metric, every seed's value for each controller and its median (a bar)."""
+    metrics = list(dict.fromkeys(r.metric for r in comparison.rows if r.substrate == substrate))
+    fig = _figure(2.4 * len(metrics) + 0.6, 3.0)
+    axes = np.atleast_1d(fig.subplots(1, len(metrics)))
+    for ax, metric in zip(axes, metrics):
+        rows = [r for r in comparison.rows if r.substrate == substrate and r.metric == metric]
+        for i, row in enumerate(rows):
+            jitter = np.linspace(-0.12, 0.12, len(row.values)) if len(row.values) > 1 else [0.0]
+            ax.scatter(i + np.asarray(jitter), row.values, s=12, alpha=0.75, color=f"C{i}")
+            ax.hlines(row.quartiles[1], i - 0.2, i + 0.2, color=f"C{i}", lw=2)
+        ax.set_xticks(range(len(rows)), [r.label for r in rows], fontsize="small")
+        ax.set_title(compare.METRICS[metric], fontsize="small")
+        ax.grid(True, axis="y", lw=0.4, alpha=0.5)
+    fig.suptitle(f"{comparison.world} on {substrate}: every seed, and the median",
+                 fontsize="small")
+    return _save(fig, out, f"compare-{substrate}.png")
