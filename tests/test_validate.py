@@ -183,6 +183,9 @@ def test_a_small_battery_gives_the_expected_verdicts_and_tables(small_report):
     assert by_id["p0-sooner"]["physics_lattice"]["estimate"] > 0
     rows = (small_report / "report" / "claims.csv").read_text().splitlines()
     assert len(rows) == 1 + 4 * 2
+    # the page names the controller its runs ran
+    assert "<p>Controller turing, run by physswarm" in \
+        (small_report / "report" / "index.html").read_text()
 
 
 def test_the_report_is_rebuilt_from_the_store_alone_and_reruns_nothing(small_report, tmp_path,

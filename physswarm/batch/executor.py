@@ -208,8 +208,10 @@ class _Progress:
         elif not self.quiet:
             elapsed = time.perf_counter() - self.started
             left = elapsed / self.count * (self.total - self.count)
-            print(f"[{self.count}/{self.total}] {key.world} {key.substrate} seed {key.seed} "
-                  f"({elapsed:.0f} s, about {left:.0f} s left)", file=sys.stderr, flush=True)
+            controller = registry.controller_label(key.params["controller"])
+            print(f"[{self.count}/{self.total}] {key.world} {key.substrate} {controller} seed "
+                  f"{key.seed} ({elapsed:.0f} s, about {left:.0f} s left)", file=sys.stderr,
+                  flush=True)
 
     def close(self) -> None:
         if self.bar is not None:

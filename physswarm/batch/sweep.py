@@ -5,9 +5,10 @@
 
 Runs go through the run store and the executor (`physswarm.batch.store`, `physswarm.batch.executor`):
 runs already stored are not run again, so an interrupted sweep started again runs only what
-is missing. At the end a table gives, per grid point and substrate, the medians and means over the seeds, and the
-physics-to-lattice ratio of median steps to the light where both ran: the two substrates side
-by side on the same seeds.
+is missing. At the end a table gives, per grid point and substrate, its controller, the median
+steps to the light and the means of the other figures over the seeds, and the physics-to-
+lattice ratio of median steps to the light where both ran: the two substrates side by side on
+the same seeds. (Controllers side by side, with quartiles and intervals: `physswarm compare`.)
 """
 
 from __future__ import annotations
@@ -118,10 +119,12 @@ def sweep(world_name: str, grid: dict[str, list], seeds: list[int], out: Path,
     rows = []
     for key in keys:
         summary = store.get(key).summary
-        rows.append({**{k: key.params[k] for k in grid}, "substrate": key.substrate,
+        rows.append({"controller": run_controller(key),  # a grid's own value of it wins
+                     **{k: key.params[k] for k in grid}, "substrate": key.substrate,
                      "seed": key.seed, **{f: summary.get(f) for f in FIELDS}})
     buffer = io.StringIO()
-    writer = csv.DictWriter(buffer, fieldnames=[*grid, "substrate", "seed", *FIELDS],
+    named = [] if "controller" in grid else ["controller"]  # else a grid column names it
+    writer = csv.DictWriter(buffer, fieldnames=[*grid, "substrate", *named, "seed", *FIELDS],
                             lineterminator="\n")
     writer.writeheader()
     writer.writerows(rows)
@@ -129,12 +132,22 @@ def sweep(world_name: str, grid: dict[str, list], seeds: list[int], out: Path,
     return rows
 
 
+def run_controller(key: RunKey) -> str:
+    """The label of the controller a run's modules ran (`registry.controller_label`); "-" on
+    a substrate that runs a program of its own (the published program)."""
+    if registry.substrate(key.substrate).build is None:
+        return "-"
+    return registry.controller_label(key.params["controller"])
+
+
 def table(rows: list[dict], keys: list[str]) -> str:
-    """Per grid point and substrate: runs that reached the light, median steps to it, means of
-    shape index, moves completed and started per step and large groups; and the physics /
-    lattice step ratio."""
-    lines = [f"{'point':24s} {'substrate':9s} {'light':>6s} {'median steps':>12s} "
-             f"{'shape':>6s} {'moves/step':>10s} {'started':>8s} {'groups>3':>8s}"]
+    """Per grid point and substrate: its controller, runs that reached the light, median steps
+    to it, means of shape index, moves completed and started per step and large groups; and
+    the physics / lattice step ratio."""
+    width = max([10, *(len(r["controller"]) for r in rows)])
+    lines = [f"{'point':24s} {'substrate':9s} {'controller':{width}s} {'light':>6s} "
+             f"{'median steps':>12s} {'mean shape':>10s} {'mean moves/step':>15s} "
+             f"{'mean started':>12s} {'mean groups>3':>13s}"]
     medians = {}
     for point, group in itertools.groupby(rows, key=lambda r: tuple(r[k] for k in keys)):
         label = ", ".join(f"{k}={v}" for k, v in zip(keys, point))
@@ -144,12 +157,13 @@ def table(rows: list[dict], keys: list[str]) -> str:
             median = float(np.median(reached)) if reached else None
             medians[point, substrate] = median
             lines.append(
-                f"{label:24s} {substrate:9s} {len(reached):>2d}/{len(runs):<3d} "
+                f"{label:24s} {substrate:9s} {runs[0]['controller']:{width}s} "
+                f"{len(reached):>2d}/{len(runs):<3d} "
                 f"{'-' if median is None else f'{median:.0f}':>12s} "
-                f"{mean_of(runs, 'shape_index_mean', nan):6.3f} "
-                f"{mean_of(runs, 'moves_per_step', nan):10.1f} "
-                f"{mean_of(runs, 'moves_started_per_step', nan):8.1f} "
-                f"{mean_of(runs, 'large_groups_final', nan):8.1f}")
+                f"{mean_of(runs, 'shape_index_mean', nan):10.3f} "
+                f"{mean_of(runs, 'moves_per_step', nan):15.1f} "
+                f"{mean_of(runs, 'moves_started_per_step', nan):12.1f} "
+                f"{mean_of(runs, 'large_groups_final', nan):13.1f}")
         lattice, physics = medians.get((point, "lattice")), medians.get((point, "physics"))
         if lattice and physics:
             lines.append(f"{label:24s} physics / lattice median steps to the light: "

@@ -7,6 +7,7 @@ import argparse
 from pathlib import Path
 
 from physswarm.cli.common import UsageError, option_int, option_size, os_error_text
+from physswarm.core import registry
 
 
 def add_options(p_run: argparse.ArgumentParser) -> None:
@@ -117,7 +118,8 @@ def opener(args, world, out: Path):
         raise UsageError(f"--snapshots step {max(steps)} is beyond the run's {world.steps} steps")
     path, codec = _video(args, out)
     overrides = f" ({', '.join(args.overrides)})" if args.overrides else ""
-    caption = f"{world.name}{overrides} · {args.substrate} · seed {args.seed}"
+    caption = (f"{world.name}{overrides} · {args.substrate} · "
+               f"{registry.controller_label(world.controller)} · seed {args.seed}")
 
     def open_recording():
         video = None

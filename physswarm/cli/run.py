@@ -103,8 +103,10 @@ def _report(args, result, recording, out: Path) -> int:
 
 def format_summary(s: dict, wall_time: float, out: Path) -> str:
     light = "not reached" if s["steps_to_light"] is None else f"reached at step {s['steps_to_light']}"
+    controller = registry.controller_label(s["params"]["controller"])
     lines = [
-        f"{s['world']} on {s['substrate']}, seed {s['seed']}: {s['steps_run']} steps "
+        f"{s['world']} on {s['substrate']}, controller {controller}, seed {s['seed']}: "
+        f"{s['steps_run']} steps "
         f"in {wall_time:.1f} s{' (interrupted)' if s['interrupted'] else ''}",
         f"  light {light}; modules {s['modules_initial']} -> {s['active_final']} active, "
         f"{s['dormant_final']} dormant"

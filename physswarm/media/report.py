@@ -20,6 +20,7 @@ from physswarm.core.files import write_atomic
 from physswarm.analysis import compare
 from physswarm.analysis.regress import seed_range
 from physswarm.batch.store import RunKey, Store
+from physswarm.core import registry
 
 SUBSTRATE_COLOURS = {"lattice": "#1f77b4", "physics": "#ff7f0e"}
 VERDICT_CLASS = {"holds": "holds", "fails": "fails", "inconclusive": "inconclusive"}
@@ -37,7 +38,8 @@ class ReportMedia:
         from physswarm.media.render import DEFAULT_SIZE, FOLLOW, Renderer
         from physswarm.media.video import VideoWriter, resolve_codec
 
-        caption = f"{key.world} · {key.substrate} · seed {key.seed}"
+        caption = (f"{key.world} · {key.substrate} · "
+                   f"{registry.controller_label(key.params['controller'])} · seed {key.seed}")
         # the run's defaults: at 960 x 704 the follow view shows the light case's light from
         # about step 150 (at 640 x 480 only late in the run)
         video = VideoWriter(folder / "video.mp4", DEFAULT_SIZE, DEFAULT_FPS, resolve_codec("h264"))
@@ -75,6 +77,8 @@ def build(results: list[dict], battery: validate.Battery, record: dict, store: S
                          "videos_in": None if first == claim.id else first})
     page = _environment().get_template("report.html.j2").render(
         sections=sections, substrates=battery.substrates, record=record,
+        controllers=sorted({registry.controller_label(k.params["controller"])
+                            for k in battery.keys()}),
         version=physswarm.__version__, quick=battery.quick,
         code="; ".join(f"{s} {', '.join(sorted({k.code for k in battery.keys() if k.substrate == s}))}"
                        for s in battery.substrates),

@@ -84,7 +84,9 @@ def run(world: World, substrate: str = DEFAULT_SUBSTRATE, seed: int = 0, steps: 
                 sub = make_substrate(substrate, world, rng)
                 checker = registry.substrate(substrate).checker(sub) if check else None
                 snap = _record(sub, 0, rows, observers, checker)
-                bar = _progress_bar(steps, world.name, substrate, progress)
+                bar = _progress_bar(steps, f"{world.name} ({substrate}, "
+                                           f"{registry.controller_label(world.controller)})",
+                                    progress)
                 for step in range(1, steps + 1):
                     if stop.signum is not None:
                         break
@@ -147,13 +149,12 @@ def _summary(world: World, substrate: str, seed: int, steps: int, stop_at_light:
     }
 
 
-def _progress_bar(total: int, world: str, substrate: str, enabled: bool):
+def _progress_bar(total: int, label: str, enabled: bool):
     if not enabled:
         return None
     from tqdm import tqdm
 
-    return tqdm(total=total, desc=f"{world} ({substrate})", unit="step", file=sys.stderr,
-                dynamic_ncols=True)
+    return tqdm(total=total, desc=label, unit="step", file=sys.stderr, dynamic_ncols=True)
 
 
 def metrics_csv(rows: list[dict]) -> str:
