@@ -72,7 +72,7 @@ class NotAController:
 
 
 class OwnsSteps(Stay):
-    KEYS = {"steps": Stay.KEYS["stay_value"]}
+    KEYS = {**Stay.KEYS, "steps": Stay.KEYS["stay_value"]}
 
 
 def _world(controller, *overrides):

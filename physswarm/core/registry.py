@@ -167,6 +167,12 @@ def _check(cls, path: str) -> None:
     keys = getattr(cls, "KEYS", None)
     if not isinstance(keys, dict) or not all(isinstance(k, Key) for k in keys.values()):
         raise ControllerError(f"'{path}' does not declare its world keys (a KEYS dict of Key)")
+    for parent in cls.__mro__[1:]:  # the parent's methods read its keys: a subclass keeps them
+        lost = [key for key in getattr(parent, "KEYS", None) or {} if key not in keys]
+        if lost:
+            raise ControllerError(f"'{path}' declares KEYS without its parent "
+                                  f"{parent.__name__}'s ({', '.join(lost)}): merge them, "
+                                  f"KEYS = {{**{parent.__name__}.KEYS, ...}}")
 
 
 class SubstrateError(ValueError):

@@ -3,7 +3,8 @@
 One time step follows the discrete model (the README's "The discrete model") in the phases of
 `physswarm.core.contract.control_step`. In the dormant walk and the moves, modules act one at a time
 in a fresh random order (or the program's sweep). With a controller that offers its decision
-compiled, the moves run so in one compiled loop. Otherwise the sequence is run in rounds of
+compiled (and a subclass of it that overrides none of what that decision stands for,
+`COMPILED_COVERS`), the moves run so in one compiled loop. Otherwise the sequence is run in rounds of
 modules that are more than two cells from every module still waiting before them. A move
 changes only cells within one of the mover, so a module's view (its six faces) can be changed
 only by a mover within two cells: each round gives exactly the result of acting one at a time
@@ -105,6 +106,26 @@ def act_one_at_a_time(kernel, rule, order, by_cell, rank, cell, occupant, active
             visits[m] += 1
             noise[m] = draws[visits[m] % draws.shape[0], m]
     return moved
+
+
+#: What a controller's compiled decision (``compiled_moves()``) stands for: it answers as its
+#: `moves` does on its `draw_move_noise` rows. A subclass that overrides either, below the class
+#: that offers the decision, is moved by its own `moves` (in rounds), never by the parent's
+#: compiled one.
+COMPILED_COVERS = ("moves", "draw_move_noise")
+
+
+def compiled_offer(controller) -> Callable | None:
+    """The controller's ``compiled_moves`` (which gives its `CompiledMoves`), or None when it
+    offers none or its class overrides a method of `COMPILED_COVERS` below the one that offers it."""
+    offer = getattr(controller, "compiled_moves", None)
+    if offer is None:
+        return None
+    cls = type(getattr(offer, "__self__", controller))  # a wrapper's inner controller's class
+    owner = next((c for c in cls.__mro__ if "compiled_moves" in vars(c)), cls)
+    if any(getattr(cls, name) is not getattr(owner, name) for name in COMPILED_COVERS):
+        return None
+    return offer
 
 
 def program_sweep_ranks(grid: HexGrid) -> np.ndarray:
@@ -315,7 +336,7 @@ class LatticeSubstrate:
         active = np.flatnonzero(self.active)
         on_cell = self._cell_potential(exchanged) if self.potential_on_cell else None
         draws = self._revisit_draws(noise, rng) if self.revisit else None
-        compiled = getattr(ctl, "compiled_moves", None)
+        compiled = compiled_offer(ctl)
         # The compiled loop needs every message to arrive (perfect hardware), the light's face
         # dot products from the cells (the program's frame) or no light (the plane's are a
         # matrix product in numpy, whose rounding, and so the faces it ties, depends on the rows
