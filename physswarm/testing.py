@@ -43,10 +43,19 @@ def assert_no_regression(baseline: str | Path, controller=None, same_seeds: bool
     if same_seeds:
         problem = result.report()
     else:
-        problem = (f"{len(result.regressed)} of {len(result.rows)} comparisons regressed:\n"
-                   + regress.table(result.regressed))
+        problem = (f"{len(result.regressed)} of {len(result.rows)} comparisons "
+                   f"{result.words[regress.REGRESSED]}:\n"
+                   + regress.table(result.regressed, result.words))
+    if result.between_controllers:  # recording this baseline again would overwrite the other's
+        advice = (f"{result.comparison_note()}.\nThis baseline is controller "
+                  f"'{recorded['controller']}''s; do not record it again for "
+                  f"'{result.controller}'. To check '{result.controller}' against its own "
+                  f"behaviour, record a baseline of its own once:\n"
+                  f"    {regress.own_baseline_command(recorded, result.controller)}")
+    else:
+        advice = (f"If the change is intended, record the baseline again:\n"
+                  f"    {recorded['record_command']}")
     raise AssertionError(
         f"controller '{result.controller}' against the baseline '{baseline}' (recorded "
         f"{recorded['recorded']} with controller '{recorded['controller']}'):\n{problem}\n"
-        f"If the change is intended, record the baseline again:\n"
-        f"    {recorded['record_command']}")
+        f"{advice}")

@@ -10,6 +10,7 @@ the repository root; run it again whenever the model's behaviour changes on purp
 
 from __future__ import annotations
 
+import json
 import os
 import re
 import subprocess
@@ -205,10 +206,51 @@ def test_a_broken_controller_is_caught_and_the_failure_lists_what_regressed(
         assert_no_regression(BASELINE, controller=broken, scenarios=[scenario],
                              substrates=["lattice"], store=store, workers=1)
     message = str(info.value)
-    assert f"controller 'test_regress:{broken.__name__}'" in message
+    name = f"test_regress:{broken.__name__}"
+    assert f"controller '{name}'" in message
     line = next(line for line in message.splitlines() if line.startswith(f"{scenario} "))
-    assert metric in line and "regressed" in line
-    assert RECORD_COMMAND in message  # how to record the baseline again, if it was intended
+    # another controller than the baseline's: a comparison, in which it is worse
+    assert metric in line and "worse" in line and "regressed" not in line
+    assert "a comparison of two controllers, not a regression check" in message
+    assert f"physswarm compare WORLD --controller turing --controller {name}" in message
+    # never the advice to record turing's baseline again, which would overwrite it
+    assert RECORD_COMMAND not in message
+    assert (f"record a baseline of its own once:\n    physswarm regress record --controller "
+            f"{name} --suite quick --seeds 8 --substrate lattice,physics --out "
+            f"{BASELINE.parent / f'test_regress-{broken.__name__}-quick.json'}") in message
+
+
+def test_a_regression_of_the_baselines_own_controller_says_how_to_record_it_again(store,
+                                                                                  tmp_path):
+    recorded = json.loads(BASELINE.read_text())
+    light = next(sc for sc in recorded["scenarios"] if sc["id"] == "light")
+    values = light["runs"]["lattice"]["values"]
+    values["steps_to_light"] = [v / 2 for v in values["steps_to_light"]]  # it was twice as fast
+    doctored = tmp_path / "turing-quick.json"
+    doctored.write_text(json.dumps(recorded))
+    with pytest.raises(AssertionError) as info:
+        assert_no_regression(doctored, controller="turing", scenarios=["light"],
+                             substrates=["lattice"], store=store, workers=1)
+    message = str(info.value)
+    line = next(line for line in message.splitlines() if "steps_to_light" in line)
+    assert "regressed" in line and "comparison of two controllers" not in message
+    assert message.endswith(f"record the baseline again:\n    {RECORD_COMMAND}")
+
+
+def test_checking_another_controller_against_a_baseline_reads_as_a_comparison(store, capsys):
+    # the baseline controller against turing's: faster to the light and less round (README)
+    result = regress.check(regress.read_baseline(BASELINE), controller="baseline",
+                           substrates=["lattice"], scenarios=["light"], store=Store(store),
+                           executor=Executor(workers=1), progress=False)
+    assert result.between_controllers and not result.passed
+    lines = result.report().splitlines()
+    assert lines[0] == f"note: {result.comparison_note()}"
+    assert "physswarm compare WORLD --controller turing --controller baseline" in lines[0]
+    verdicts = {line.split()[2]: line for line in lines[2:-1]}
+    assert verdicts["steps_to_light"].endswith("better")
+    assert verdicts["shape_index_mean"].endswith("worse (higher is worse)")
+    assert lines[-1].startswith("1 worse, 1 better of 3 comparisons")
+    assert "regressed" not in result.report()
 
 
 @pytest.mark.parametrize("broken, problem", [

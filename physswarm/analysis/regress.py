@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import re
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -31,6 +32,7 @@ from physswarm.analysis.claims import metric_value
 from physswarm.batch.executor import Executor, execute
 from physswarm.core.files import write_atomic
 from physswarm.core.metrics import COLUMNS
+from physswarm.core import registry
 from physswarm.core.registry import DEFAULT_CONTROLLER
 from physswarm.batch.store import Store, StoredRun
 
@@ -41,6 +43,9 @@ CHECK_SEEDS_FROM = 1000
 #: A run's metrics rows are hashed in blocks of this many steps (step 0 in the first).
 DIGEST_EVERY = 100
 REGRESSED, CHANGED, OK = "regressed", "changed", "ok"
+#: How the verdicts read when another controller than the baseline's is checked against it:
+#: a comparison of two controllers, not a regression of one.
+BETWEEN_CONTROLLERS = {REGRESSED: "worse", CHANGED: "better", OK: OK}
 
 
 class BaselineError(ValueError):
@@ -117,15 +122,40 @@ def record(suite_name: str, out: Path, controller: str = DEFAULT_CONTROLLER,
     baseline = {
         "format": FORMAT, "controller": controller, "physswarm": physswarm.__version__,
         "recorded": time.strftime("%Y-%m-%d %H:%M:%S %Z"),
-        "record_command": (f"physswarm regress record --controller {controller} "
-                           f"--suite {suite_name} --seeds {n} --substrate "
-                           f"{','.join(substrates)} --out {out}"),
+        "record_command": record_command(controller, suite_name, n, substrates, out),
         "suite": {"name": suite.name, "path": suite.path, "text": suite.text},
         "seeds": list(range(n)), "check_seeds": check_seeds(n), "digest_every": DIGEST_EVERY,
         "substrates": list(substrates), "scenarios": scenarios,
     }
     write_atomic(Path(out), _baseline_json(baseline))
     return baseline
+
+
+def record_command(controller: str, suite: str, seeds: int, substrates, out) -> str:
+    """The command that records this baseline."""
+    return (f"physswarm regress record --controller {controller} --suite {suite} --seeds "
+            f"{seeds} --substrate {','.join(substrates)} --out {out}")
+
+
+def own_baseline_command(baseline: dict, controller: str) -> str:
+    """The command that records `controller`'s own baseline of the suite, seeds and substrates
+    of another controller's `baseline`, beside it, so as not to overwrite it."""
+    suite = baseline["suite"]
+    bundled = suite["path"] == f"worlds/regress/{suite['name']}.toml"
+    slug = re.sub(r"[^A-Za-z0-9_]+", "-", registry.controller_label(controller)).strip("-")
+    out = Path(baseline.get("path", "baseline.json")).parent / f"{slug}-{suite['name']}.json"
+    return record_command(controller, suite["name"] if bundled else suite["path"],
+                          len(baseline["seeds"]), baseline["substrates"], out)
+
+
+def same_controller(a: str, b: str) -> bool:
+    """Do the controller names `a` and `b` stand for one controller class?"""
+    if a == b:
+        return True
+    try:
+        return registry.controller_class(a) is registry.controller_class(b)
+    except registry.ControllerError:  # the baseline's, named where it was recorded
+        return False
 
 
 def _all_substrates(suite: suites.Suite) -> tuple[str, ...]:
@@ -296,6 +326,26 @@ class Check:
         return [r for r in self.rows if r.verdict == REGRESSED]
 
     @property
+    def between_controllers(self) -> bool:
+        """Was another controller than the baseline's checked: a comparison of two?"""
+        return not same_controller(self.controller, self.baseline["controller"])
+
+    @property
+    def words(self) -> dict[str, str]:
+        """How the verdicts read in the report (see `BETWEEN_CONTROLLERS`)."""
+        return BETWEEN_CONTROLLERS if self.between_controllers else {v: v for v in
+                                                                      BETWEEN_CONTROLLERS}
+
+    def comparison_note(self) -> str:
+        """What a check of another controller against this baseline is (and what to use)."""
+        theirs = self.baseline["controller"]
+        return (f"controller '{self.controller}' against the baseline of controller "
+                f"'{theirs}': a comparison of two controllers, not a regression check (worse "
+                f"and better by the suite's tolerances); for medians, quartiles and intervals "
+                f"use physswarm compare WORLD --controller {theirs} --controller "
+                f"{self.controller}")
+
+    @property
     def passed(self) -> bool:
         return not (self.regressed or self.differences)
 
@@ -311,9 +361,12 @@ class Check:
             else:
                 lines.append(f"all {self.runs} runs identical to the baseline's (seeds {seeds})")
             return "\n".join(lines)
-        lines.append(table(self.rows))
+        if self.between_controllers:
+            lines.append(f"note: {self.comparison_note()}")
+        lines.append(table(self.rows, self.words))
         changed = sum(r.verdict == CHANGED for r in self.rows)
-        lines.append(f"{len(self.regressed)} regressed, {changed} changed of {len(self.rows)} "
+        lines.append(f"{len(self.regressed)} {self.words[REGRESSED]}, {changed} "
+                     f"{self.words[CHANGED]} of {len(self.rows)} "
                      f"comparisons (Mann-Whitney, Holm, family-wise alpha "
                      f"{self.alpha:g}); check seeds {seeds}, baseline seeds "
                      f"{seed_range(self.baseline['seeds'])}")
@@ -401,13 +454,16 @@ def _changed_params(baseline: dict, plan, controller: str) -> list[str]:
     return notes
 
 
-def table(rows: list[Row]) -> str:
-    """scenario | metric | baseline | now | change | effect | adjusted p | verdict."""
+def table(rows: list[Row], words: dict[str, str] | None = None) -> str:
+    """scenario | metric | baseline | now | change | effect | adjusted p | verdict, the verdicts
+    read as `words` gives them (default: as they are)."""
+    words = words or {}
     header = ("scenario", "metric", "baseline", "now", "change", "effect", "adj. p", "verdict")
     body = [(r.label, r.metric.name + (" (share)" if r.metric.yes_no else ""),
              _number(r.centre(r.before)), _number(r.centre(r.now)), _change(r),
              f"{r.effect:+.2f}", f"{r.adjusted_p:.3g}",
-             r.verdict + (f" ({r.metric.worse} is worse)" if r.verdict == REGRESSED else ""))
+             words.get(r.verdict, r.verdict)
+             + (f" ({r.metric.worse} is worse)" if r.verdict == REGRESSED else ""))
             for r in rows]
     widths = [max(len(str(x)) for x in column) for column in zip(header, *body)]
     return "\n".join("  ".join(f"{cell:{w}s}" for cell, w in zip(line, widths)).rstrip()

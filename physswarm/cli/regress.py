@@ -31,7 +31,9 @@ def add_parser(subparsers) -> None:
     p_check = actions.add_parser("check", help="run the baseline's suite again and compare")
     p_check.add_argument("--baseline", type=Path, required=True, metavar="FILE")
     p_check.add_argument("--controller", metavar="NAME",
-                         help="the controller to check (default: the baseline's)")
+                         help="the controller to check (default: the baseline's); another "
+                              "controller than the baseline's is compared with it, worse or "
+                              "better (physswarm compare gives intervals)")
     p_check.add_argument("--same-seeds", action="store_true",
                          help="rerun the baseline's own seeds and demand identical runs")
     p_check.add_argument("--substrate", metavar="NAME[,NAME]",

@@ -218,6 +218,11 @@ class ControllerError(ValueError):
     """A controller that cannot be found or breaks the contract; the message names it."""
 
 
+#: What a method must return, by the numpy dtype kinds it may have, in words.
+_KINDS = {"iu": "integer faces, 0..5 or -1 to stay (convert with .astype(int))",
+          "b": "booleans", "iuf": "numbers"}
+
+
 class CheckedController:
     """A controller whose every answer is checked against the contract before a substrate
     acts on it, so that a broken plug-in is an error naming it, not a crash deep in a
@@ -235,7 +240,9 @@ class CheckedController:
         if out.shape != (n,):
             self._fail(method, f"returned shape {out.shape} for {n} modules (expected ({n},))")
         if out.dtype.kind not in kinds:
-            self._fail(method, f"returned {out.dtype} values (expected kind {kinds!r})")
+            first = f" ({out[:1].tolist()[0]!r} for the view's first module)" if n else ""
+            self._fail(method, f"returned {out.dtype} values{first}: it must return "
+                               f"{_KINDS[kinds]}, one per module of the view")
         return out
 
     def _faces(self, method: str, out, view: FaceView) -> np.ndarray:

@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from physswarm.core import invariants, metrics, registry
-from physswarm.core.contract import CheckedController, Observer, Substrate
+from physswarm.core.contract import CheckedController, ControllerError, Observer, Substrate
 from physswarm.core.files import write_atomic
 from physswarm.core.interrupt import Interrupted, signal_of, stop_signals_noted
 from physswarm.scenario.world import World, WorldError, refused_keys
@@ -84,13 +84,11 @@ def run(world: World, substrate: str = DEFAULT_SUBSTRATE, seed: int = 0, steps: 
                 sub = make_substrate(substrate, world, rng)
                 checker = registry.substrate(substrate).checker(sub) if check else None
                 snap = _record(sub, 0, rows, observers, checker)
-                bar = _progress_bar(steps, f"{world.name} ({substrate}, "
-                                           f"{registry.controller_label(world.controller)})",
-                                    progress)
+                bar = _progress_bar(steps, world, substrate, progress)
                 for step in range(1, steps + 1):
                     if stop.signum is not None:
                         break
-                    sub.step(rng)
+                    _step(sub, step, rng)
                     snap = _record(sub, step, rows, observers, checker)
                     if bar is not None:
                         bar.update(1)
@@ -149,12 +147,21 @@ def _summary(world: World, substrate: str, seed: int, steps: int, stop_at_light:
     }
 
 
-def _progress_bar(total: int, label: str, enabled: bool):
+def _step(sub: Substrate, step: int, rng: np.random.Generator) -> None:
+    """Control step `step`; a controller that breaks the contract is named with the step."""
+    try:
+        sub.step(rng)
+    except ControllerError as exc:
+        raise ControllerError(f"{exc} (in control step {step})") from None
+
+
+def _progress_bar(total: int, world: World, substrate: str, enabled: bool):
     if not enabled:
         return None
     from tqdm import tqdm
 
-    return tqdm(total=total, desc=label, unit="step", file=sys.stderr, dynamic_ncols=True)
+    return tqdm(total=total, file=sys.stderr, dynamic_ncols=True, unit="step",
+                desc=f"{world.name} ({substrate}, {registry.controller_label(world.controller)})")
 
 
 def metrics_csv(rows: list[dict]) -> str:
