@@ -18,6 +18,7 @@
                         [--substrate lattice,physics] --out BASELINE.json
     physswarm regress check --baseline BASELINE.json [--controller NAME] [--same-seeds]
                         [--substrate lattice,physics]
+    physswarm new-controller NAME [--out DIR] [--suite quick|full|FILE] [--substrate lattice]
     physswarm robustness --imperfection KEY[,KEY] [--levels V1,V2,...] [--world W1,W2,...]
                         [--substrate lattice,physics] [--seeds 0-4] [--steps N[,WORLD=N]]
                         [--set KEY=VALUE ...] --out DIR
@@ -42,14 +43,15 @@ import os
 import signal
 import sys
 
-from physswarm.cli import (compare, media, program, regress, robustness, run, store, sweep,
-                           validate, worlds)
+from physswarm.cli import (compare, media, new_controller, program, regress, robustness, run,
+                           store, sweep, validate, worlds)
 from physswarm.cli.common import Parser, UsageError, os_error_text
 from physswarm.core.interrupt import exit_status, signal_of, stop_on_signals
 
 #: The subcommand modules, in the order the help lists them; each adds its parser(s), whose
 #: defaults name the function that carries the subcommand out (``handler``).
-SUBCOMMANDS = (run, media, sweep, compare, robustness, validate, regress, program, worlds, store)
+SUBCOMMANDS = (run, media, sweep, compare, robustness, validate, regress, new_controller, program,
+               worlds, store)
 
 
 def build_parser() -> argparse.ArgumentParser:
