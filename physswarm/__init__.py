@@ -12,8 +12,9 @@ light)::
     >>> sorted(physswarm.known_substrates())
     ['lattice', 'physics', 'program']
 
-Batches go through a `Store` and an `Executor` (`sweep`, `validate`, `regress_check`); the
-registries (`controller_class`, `substrate`) find controllers and substrates by name.
+Batches go through a `Store` and an `Executor` (`sweep`, `validate`, `regress_check`,
+`compare`); the registries (`controller_class`, `substrate`) find controllers and substrates
+by name.
 """
 
 from importlib import import_module
@@ -46,6 +47,7 @@ _PUBLIC = {
     "evaluate": ("physswarm.analysis.validate", "evaluate"),
     "regress_record": ("physswarm.analysis.regress", "record"),
     "regress_check": ("physswarm.analysis.regress", "check"),
+    "compare": ("physswarm.analysis.compare", "compare"),
 }
 __all__ = sorted(_PUBLIC)
 
