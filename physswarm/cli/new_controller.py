@@ -16,6 +16,7 @@ import re
 from pathlib import Path
 
 from physswarm.cli.common import UsageError, add_executor_options, executor, out_folder
+from physswarm.cli.regress import DEFAULT_SUITE
 from physswarm.core import registry
 
 TEMPLATE = "new_controller.j2"
@@ -32,8 +33,9 @@ def add_parser(subparsers) -> None:
     p_new.add_argument("--out", type=Path, default=Path("."),
                        help="folder to write NAME.py, test_NAME.py and NAME-baseline.json "
                             "into (default: the current folder)")
-    p_new.add_argument("--suite", default="quick", metavar="quick|full|FILE",
-                       help="the regression suite its baseline records (default quick)")
+    p_new.add_argument("--suite", default=DEFAULT_SUITE, metavar="quick|full|FILE",
+                       help=f"the regression suite its baseline records (default "
+                            f"{DEFAULT_SUITE})")
     p_new.add_argument("--substrate", default="lattice", metavar="NAME[,NAME]",
                        help="substrate(s) the baseline records (default lattice)")
     add_executor_options(p_new)

@@ -10,6 +10,10 @@ from physswarm.cli.common import (CONTROLLER_HELP, UsageError, add_executor_opti
 from physswarm.core import registry
 
 
+#: The suite a baseline records unless told otherwise.
+DEFAULT_SUITE = "quick"
+
+
 def add_parser(subparsers) -> None:
     p_regress = subparsers.add_parser("regress", help="record a controller's behaviour on a "
                                                       "suite of scenarios, or check it against "
@@ -19,9 +23,9 @@ def add_parser(subparsers) -> None:
     p_record = actions.add_parser("record", help="run the suite and write a baseline")
     p_record.add_argument("--controller", metavar="NAME", default=registry.DEFAULT_CONTROLLER,
                           help=CONTROLLER_HELP)
-    p_record.add_argument("--suite", default="quick", metavar="quick|full|FILE",
-                          help="a bundled suite (worlds/regress/*.toml) or a suite file "
-                               "(default quick)")
+    p_record.add_argument("--suite", default=DEFAULT_SUITE, metavar="quick|full|FILE",
+                          help=f"a bundled suite (worlds/regress/*.toml) or a suite file "
+                               f"(default {DEFAULT_SUITE})")
     p_record.add_argument("--seeds", type=whole("--seeds", 2),
                           help="seeds per scenario and substrate (default: the suite's)")
     p_record.add_argument("--substrate", metavar="NAME[,NAME]",
