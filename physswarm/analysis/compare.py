@@ -156,12 +156,11 @@ def cells(row: Row) -> dict[str, str]:
     q1, median, q3 = row.quartiles
     reached = (f" ({row.reached}/{len(row.values)} reached)"
                if row.reached is not None and row.reached < len(row.values) else "")
+    centre = f"{_number(median)} [{_number(q1)}, {_number(q3)}]{reached}"
     if row.difference is None:
-        return {"median": f"{_number(median)} [{_number(q1)}, {_number(q3)}]{reached}",
-                "difference": "", "p": "", "adjusted_p": ""}
+        return {"median": centre, "difference": "", "p": "", "adjusted_p": ""}
     estimate, low, high = row.difference
-    return {"median": f"{_number(median)} [{_number(q1)}, {_number(q3)}]{reached}",
-            "difference": f"{estimate:+.4g} [{low:+.4g}, {high:+.4g}]",
+    return {"median": centre, "difference": f"{estimate:+.4g} [{low:+.4g}, {high:+.4g}]",
             "p": f"{row.p_value:.3g}", "adjusted_p": f"{row.adjusted_p:.3g}"}
 
 
