@@ -170,7 +170,7 @@ def _baseline_json(baseline: dict) -> str:
     for i, (key, value) in enumerate(items):
         comma = "," if i < len(items) - 1 else ""
         if key == "scenarios":
-            lines.append(f'  "scenarios": [')
+            lines.append('  "scenarios": [')
             for j, sc in enumerate(value):
                 lines.append("    {" + f'"id": {json.dumps(sc["id"])}, "steps": {sc["steps"]},')
                 lines.append(f'     "params": {json.dumps(sc["params"], sort_keys=True)},')
