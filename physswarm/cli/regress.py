@@ -11,6 +11,10 @@ from physswarm.core import registry
 from physswarm.core.specfile import MOST_SEEDS
 
 
+#: The suite a baseline records unless told otherwise.
+DEFAULT_SUITE = "quick"
+
+
 def add_parser(subparsers) -> None:
     p_regress = subparsers.add_parser("regress", help="record a controller's behaviour on a "
                                                       "suite of scenarios, or check it against "
@@ -20,9 +24,9 @@ def add_parser(subparsers) -> None:
     p_record = actions.add_parser("record", help="run the suite and write a baseline")
     p_record.add_argument("--controller", metavar="NAME", default=registry.DEFAULT_CONTROLLER,
                           help=CONTROLLER_HELP)
-    p_record.add_argument("--suite", default="quick", metavar="quick|full|FILE",
-                          help="a bundled suite (worlds/regress/*.toml) or a suite file "
-                               "(default quick)")
+    p_record.add_argument("--suite", default=DEFAULT_SUITE, metavar="quick|full|FILE",
+                          help=f"a bundled suite (worlds/regress/*.toml) or a suite file "
+                               f"(default {DEFAULT_SUITE})")
     p_record.add_argument("--seeds", type=whole("--seeds", 2, MOST_SEEDS),
                           help="seeds per scenario and substrate (default: the suite's)")
     p_record.add_argument("--substrate", metavar="NAME[,NAME]",
@@ -32,7 +36,9 @@ def add_parser(subparsers) -> None:
     p_check = actions.add_parser("check", help="run the baseline's suite again and compare")
     p_check.add_argument("--baseline", type=Path, required=True, metavar="FILE")
     p_check.add_argument("--controller", metavar="NAME",
-                         help="the controller to check (default: the baseline's)")
+                         help="the controller to check (default: the baseline's); another "
+                              "controller than the baseline's is compared with it, worse or "
+                              "better (physswarm compare gives intervals)")
     p_check.add_argument("--same-seeds", action="store_true",
                          help="rerun the baseline's own seeds and demand identical runs")
     p_check.add_argument("--substrate", metavar="NAME[,NAME]",
