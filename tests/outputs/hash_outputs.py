@@ -43,6 +43,19 @@ def cases() -> dict[str, list[str]]:
         found[f"light-imperfect-{substrate}-s0"] = [
             "light", "--substrate", substrate, "--steps", "300", "--set", "face_miss_rate=0.05",
             "--set", "msg_success_rate=0.9", "--set", "failure_rate=0.0003"]
+    for substrate in ("lattice", "physics"):  # the other bundled controller, through its API
+        found[f"baseline-light-{substrate}-s0"] = [
+            "light", "--substrate", substrate, "--controller", "baseline", "--steps", "300"]
+    found["baseline-light-imperfect-lattice-s0"] = [
+        "light", "--substrate", "lattice", "--controller", "baseline", "--steps", "300",
+        "--set", "face_miss_rate=0.05", "--set", "light_noise=5", "--set", "failure_rate=0.0003"]
+    # the program's token exchange (first reader in scan order) through a lossy channel, and
+    # on disks
+    found["light-compat-program-imperfect-lattice-s0"] = [
+        "light", "--substrate", "lattice", "--steps", "300", "--set", "compat=program",
+        "--set", "msg_success_rate=0.9", "--set", "face_phantom_rate=0.05"]
+    found["light-exchange-program-physics-s0"] = [
+        "light", "--substrate", "physics", "--steps", "300", "--set", "exchange=program"]
     return found
 
 
