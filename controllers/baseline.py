@@ -41,12 +41,12 @@ class LightBaseline:
         """Per module: [uniform draw for a face without light, uniform draw to try a move]."""
         return rng.random((n, 2))
 
-    def potentials(self, view: FaceView, channel: MessageChannel, n_modules: int,
-                   rng: np.random.Generator) -> np.ndarray:
+    def potentials(self, view: FaceView, channel: MessageChannel, rng: np.random.Generator
+                   ) -> np.ndarray:
         """Nothing is computed or broadcast."""
-        return np.zeros(n_modules)
+        return np.zeros(len(view))
 
-    def moves(self, view: FaceView, channel: MessageChannel, potential_of: np.ndarray,
+    def moves(self, view: FaceView, channel: MessageChannel, own_potential: np.ndarray,
               noise: np.ndarray) -> np.ndarray:
         allowed = turing.allowed_targets(view)
         faces = (allowed[:, None] >> np.arange(6)) & 1 == 1  # (n, 6)

@@ -5,10 +5,11 @@ README's "The discrete model"). Each reads only a `FaceView` (what is on the mod
 faces, its light sensing) and the module's own state, and draws its randomness from the numpy
 `Generator` it is handed. The same code drives the hex lattice and the Pymunk disks.
 
-Arrays of module state (token counts, potentials) are indexed by module, like the substrate's;
-a view's ``rows`` say which modules it describes. What a neighbour sends arrives through the
-`MessageChannel` the substrate hands in: ``channel.senders`` for the tokens read in each
-exchange round, ``channel.read`` for the potentials the move force compares.
+No module has a name or number here: every per-module array (token counts, potentials,
+draws) is one row per row of the view handed in, in its order. What a neighbour sends arrives
+by face, through the `MessageChannel` the substrate hands in: ``channel.exchange`` for the
+tokens read in each exchange round, ``channel.read`` for the potentials the move force
+compares.
 """
 
 from __future__ import annotations
@@ -110,58 +111,30 @@ class TuringParams:
 # --- step 3: potential by token exchange --------------------------------------------------
 
 
-def exchange_tokens(view: FaceView, channel: MessageChannel, n_modules: int, params: TuringParams,
+def exchange_tokens(view: FaceView, channel: MessageChannel, params: TuringParams,
                     rng: np.random.Generator) -> np.ndarray:
     """Token counts after `params.rounds` exchange rounds among the view's modules.
 
-    Returns (n_modules, X) counts; column v-1 counts tokens of value v; rows outside the view
-    stay zero. Every round each module picks one face uniformly at random and, if a message
-    arrives from an active module there, adds what that neighbour held at the start of the
-    round, one value older.
+    Returns (n, X) counts, one row per row of the view; column v-1 counts tokens of value v.
+    Every round each module picks one face uniformly at random and, if a message arrives from
+    an active module there, adds what that neighbour held at the start of the round, one value
+    older. With the program's exchange (exchange = "program") the counts accumulate into a
+    buffer that is never cleared and then replace the counts, so the module's own first token
+    is gone after round one; and a neighbour read by several modules in a round gives only to
+    the first in the program's sweep (the channel's ``first_reader_only``).
     """
-    rows, n, X = view.rows, view.rows.size, params.X
-    # Counts of the view's modules in view-row order, plus a last all-zero row that stands for
-    # "nothing arrived", so that every module reads something each round.
-    local = np.full(n_modules + 1, n)  # the last entry: sender -1
-    local[rows] = np.arange(n)
+    n, X = len(view), params.X
     picks = rng.integers(0, FACES, size=(n, params.rounds))
-    sources = local[channel.senders(view, picks)]  # (n, rounds)
-    counts = np.zeros((n + 1, X))
-    counts[:n, 0] = 1.0
-    if params.exchange == "program":
-        # The program accumulates into a buffer that is never cleared and then replaces the
-        # counts by it, so the module's own first token is gone after round one; and a
-        # neighbour read by several modules in a round gives only to the first in its sweep.
-        counts = _program_exchange_rounds(sources, view.scan_rank.astype(np.int64), X)
-    else:
-        for source in sources.T:
-            counts[:n, 1:] += counts[source, :-1]  # the right side is read before the add
-    result = np.zeros((n_modules, X))
-    result[rows] = counts[:n]
-    return result
-
-
-@numba.njit(cache=True)
-def _program_exchange_rounds(sources: np.ndarray, scan_rank: np.ndarray, X: int) -> np.ndarray:
-    """(n + 1, X) counts after the program's rounds (see `exchange_tokens`): `sources` (n,
-    rounds) are the rows read, n for nothing; of the readers of one row in a round, only the
-    first in scan order receives."""
-    n = sources.shape[0]
-    counts = np.zeros((n + 1, X))
-    counts[:n, 0] = 1.0
-    received = np.zeros((n + 1, X))
-    first = np.empty(n + 1, dtype=np.int64)
-    for t in range(sources.shape[1]):
-        first[:] = -1
-        for i in range(n):
-            s = sources[i, t]
-            if s != n and (first[s] < 0 or scan_rank[i] < scan_rank[first[s]]):
-                first[s] = i
-        for i in range(n):
-            s = sources[i, t]
-            if s != n and first[s] == i:
-                received[i, 1:] += counts[s, :-1]
-        counts[:] = received
+    program = params.exchange == "program"
+    exchange = channel.exchange(view, picks, first_reader_only=program)
+    counts = np.zeros((n, X))
+    counts[:, 0] = 1.0
+    received = np.zeros((n, X)) if program else counts  # the clean rule adds to the counts
+    for t in range(params.rounds):
+        tokens, _ = exchange.round(t, counts)  # read before the add: the round's start
+        received[:, 1:] += tokens[:, :-1]
+        if program:
+            counts = received.copy()
     return counts
 
 
@@ -450,17 +423,16 @@ def choose_target(view: FaceView, noise: np.ndarray, params: TuringParams) -> np
     return np.where((chosen >= 0) & inside, chosen, -1)
 
 
-def choose_moves(view: FaceView, channel: MessageChannel, potential_of: np.ndarray,
-                 noise: np.ndarray, params: TuringParams) -> np.ndarray:
+def choose_moves(view: FaceView, channel: MessageChannel, own: np.ndarray, noise: np.ndarray,
+                 params: TuringParams) -> np.ndarray:
     """The face each module of the view moves through this step, -1 if it stays.
 
-    `potential_of` holds every module's potential (own, and broadcast through `channel`);
+    `own` is each row's own potential (the neighbours' arrive by face through `channel`);
     `noise` is `draw_move_noise` for the view's rows.
     """
-    own = potential_of[view.rows]
     target = choose_target(view, noise, params)
     has_target = target >= 0
-    neighbour_potential, heard = channel.read(view, potential_of)
+    neighbour_potential, heard = channel.read(view)
     force = move_force(view, own, neighbour_potential, heard, np.maximum(target, 0),
                        noise[:, 1], params)
     may_move = has_target if params.force_division == "program" else has_target & (own > 0)
@@ -540,11 +512,18 @@ class TuringController:
     def __init__(self, params: dict):
         self.params = TuringParams.from_world(params)
 
-    def potentials(self, view: FaceView, channel: MessageChannel, n_modules: int,
-                   rng: np.random.Generator) -> np.ndarray:
-        """Step 3: every module's potential (0 outside the view)."""
-        counts = exchange_tokens(view, channel, n_modules, self.params, rng)
+    def potentials(self, view: FaceView, channel: MessageChannel, rng: np.random.Generator
+                   ) -> np.ndarray:
+        """Step 3: each module's potential, one per row."""
+        counts = exchange_tokens(view, channel, self.params, rng)
         return potential(counts, self.params.w, self.params.force_division == "program")
+
+    @property
+    def idle_potential(self) -> float:
+        """The potential of a module outside the exchange: its P of no tokens (-0 by the
+        program's arithmetic, whose force divides by it)."""
+        return float(potential(np.zeros((1, self.params.X)), self.params.w,
+                               self.params.force_division == "program")[0])
 
     revives = staticmethod(revives)
     dormant_steps = staticmethod(dormant_steps)
@@ -553,10 +532,10 @@ class TuringController:
     def draw_move_noise(self, rng: np.random.Generator, n: int) -> np.ndarray:
         return draw_move_noise(rng, n, self.params)
 
-    def moves(self, view: FaceView, channel: MessageChannel, potential_of: np.ndarray,
+    def moves(self, view: FaceView, channel: MessageChannel, own_potential: np.ndarray,
               noise: np.ndarray) -> np.ndarray:
         """Step 5: the face each module of the view moves through, -1 to stay."""
-        return choose_moves(view, channel, potential_of, noise, self.params)
+        return choose_moves(view, channel, own_potential, noise, self.params)
 
     @cached_property
     def _compiled_moves(self) -> CompiledMoves:

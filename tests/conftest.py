@@ -9,14 +9,15 @@ import numpy as np
 import pytest
 
 from physswarm.core.geometry import HexGrid
-from physswarm.core.view import LIGHT_NONE, FaceView
+from physswarm.core.view import LIGHT_NONE, FaceView, routed_view
 
 
 def lattice_view(cells, width=20, height=20, walls=(), dormant=(), rows=None,
-                 light_dir=None, light=None) -> FaceView:
+                 light_dir=None, light=None, broadcast=None) -> FaceView:
     """Exact lattice view of active modules on `cells` ((col, row), 0-based); module i = cells[i].
 
-    `walls` and `dormant` are further (col, row) cells that block faces without being neighbours.
+    `walls` and `dormant` are further (col, row) cells that block faces without being neighbours;
+    `broadcast` is what each module broadcasts (by module), for the channel's reads.
     """
     grid = HexGrid(width, height)
     flat = np.array([grid.cell(c, r) for c, r in cells], dtype=np.int64)
@@ -33,28 +34,30 @@ def lattice_view(cells, width=20, height=20, walls=(), dormant=(), rows=None,
     neighbour = occupant[around]
     n = rows.size
     occ = neighbour >= 0
-    return FaceView(
-        rows=rows, neighbour=neighbour, blocked=blocked_cells[around], wall=wall_cells[around],
+    return routed_view(
+        rows, neighbour, flat[rows], None if broadcast is None else np.asarray(broadcast, float),
+        blocked=blocked_cells[around], wall=wall_cells[around],
         linked=occ & np.roll(occ, -1, axis=1),
         light_dir=np.zeros((n, 2)) if light_dir is None else np.asarray(light_dir, float),
         light=np.full(n, LIGHT_NONE, np.int8) if light is None else np.asarray(light, np.int8),
-        scan_rank=flat[rows],
     )
 
 
-def face_view(neighbour, blocked=None, linked=None, light_dir=None, light=None) -> FaceView:
-    """A view written out face by face: `neighbour` is (n, 6), -1 for no module."""
+def face_view(neighbour, blocked=None, linked=None, light_dir=None, light=None,
+              broadcast=None) -> FaceView:
+    """A view written out face by face: `neighbour` is (n, 6), the module on each face (row i
+    is module i), -1 for no module; `broadcast` is what each module broadcasts."""
     neighbour = np.asarray(neighbour)
     n = len(neighbour)
     occ = neighbour >= 0
-    return FaceView(
-        rows=np.arange(n), neighbour=neighbour,
+    return routed_view(
+        np.arange(n), neighbour, np.arange(n),
+        None if broadcast is None else np.asarray(broadcast, float),
         blocked=np.zeros((n, 6), bool) if blocked is None else np.asarray(blocked, bool),
         wall=np.zeros((n, 6), bool),
         linked=(occ & np.roll(occ, -1, axis=1)) if linked is None else np.asarray(linked, bool),
         light_dir=np.zeros((n, 2)) if light_dir is None else np.asarray(light_dir, float),
         light=np.full(n, LIGHT_NONE, np.int8) if light is None else np.asarray(light, np.int8),
-        scan_rank=np.arange(n),
     )
 
 

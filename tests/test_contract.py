@@ -1,6 +1,7 @@
 """The controller contract: choosing a controller, its declared keys, the message channel, and
 clear errors for a controller that breaks the contract, on both substrates."""
 
+import dataclasses
 from importlib.metadata import EntryPoint
 
 import numpy as np
@@ -9,7 +10,7 @@ import pytest
 from conftest import face_view
 from physswarm.core import registry
 from physswarm.scenario import world as worlds
-from physswarm.core.contract import ControllerError, PerfectChannel
+from physswarm.core.contract import ControllerError, PerfectChannel, Rounds, deliver
 from physswarm.controllers import turing
 from physswarm.core.keys import Key
 from physswarm.runner.run import SUBSTRATES, run
@@ -30,12 +31,10 @@ class Stay:
     draw_uniform = staticmethod(turing.draw_uniform)
     draw_move_noise = staticmethod(turing.draw_move_noise)
 
-    def potentials(self, view, channel, n_modules, rng):
-        out = np.zeros(n_modules)
-        out[view.rows] = self.value
-        return out
+    def potentials(self, view, channel, rng):
+        return np.full(len(view), self.value)
 
-    def moves(self, view, channel, potential_of, noise):
+    def moves(self, view, channel, own_potential, noise):
         return np.full(len(view), -1)
 
     def goes_dormant(self, own_potential, rng):
@@ -43,23 +42,40 @@ class Stay:
 
 
 class WrongShape(Stay):
-    def moves(self, view, channel, potential_of, noise):
+    def moves(self, view, channel, own_potential, noise):
         return np.full(len(view) + 1, -1)
 
 
 class FaceOutOfRange(Stay):
-    def moves(self, view, channel, potential_of, noise):
+    def moves(self, view, channel, own_potential, noise):
         return np.full(len(view), 6)
 
 
 class IntoANeighbour(Stay):
-    def moves(self, view, channel, potential_of, noise):
+    def moves(self, view, channel, own_potential, noise):
         return np.where(view.occupied.any(axis=1), view.occupied.argmax(axis=1), -1)
 
 
 class NotANumber(Stay):
-    def potentials(self, view, channel, n_modules, rng):
-        return np.full(n_modules, np.nan)
+    def potentials(self, view, channel, rng):
+        return np.full(len(view), np.nan)
+
+
+class BlindsItsView(Stay):
+    """Issue 20's hostile plug-in: it marks every face of the view it was handed empty (forcing
+    the frozen view, its arrays being read-only), then moves into an occupied face."""
+
+    def moves(self, view, channel, own_potential, noise):
+        into = np.where(view.occupied.any(axis=1), view.occupied.argmax(axis=1), -1)
+        for face_field in ("occupied", "blocked"):
+            object.__setattr__(view, face_field, np.zeros_like(view.occupied))
+        return into
+
+
+class WritesIntoItsView(Stay):
+    def moves(self, view, channel, own_potential, noise):
+        view.occupied[:] = False
+        return np.full(len(view), -1)
 
 
 class NoKeys:
@@ -93,6 +109,8 @@ def test_a_plugin_controller_by_module_and_class_runs_and_declares_its_keys(subs
     ("FaceOutOfRange", "moves returned face 6"),
     ("IntoANeighbour", "not empty in the view"),
     ("NotANumber", "potentials returned a value that is not finite"),
+    ("BlindsItsView", "moves chose face"),  # checked against the view as it was handed
+    ("WritesIntoItsView", "moves wrote into its view, whose arrays are read-only"),
 ])
 @pytest.mark.parametrize("substrate", SUBSTRATES)
 def test_a_controller_that_breaks_the_contract_is_a_clear_error_naming_it(broken, problem,
@@ -150,39 +168,68 @@ def test_every_default_is_the_declared_one():
                for key, spec in worlds.schema().items())
 
 
-def test_the_perfect_channel_delivers_every_message_from_an_active_neighbour():
-    view = face_view([[1, -1, -1, 2, -1, -1], [-1, -1, -1, 0, -1, -1], [0, -1, -1, -1, -1, -1]])
-    values = np.array([10.0, 11.0, 12.0])
-    read, arrived = PerfectChannel().read(view, values)
+def test_the_perfect_channel_delivers_every_message_from_an_active_neighbour_by_face():
+    view = face_view([[1, -1, -1, 2, -1, -1], [-1, -1, -1, 0, -1, -1], [0, -1, -1, -1, -1, -1]],
+                     broadcast=[10.0, 11.0, 12.0])
+    read, arrived = PerfectChannel().read(view)
     np.testing.assert_array_equal(arrived, view.occupied)
     np.testing.assert_array_equal(read[0], [11, 0, 0, 12, 0, 0])
-    senders = PerfectChannel().senders(view, np.array([[0, 1, 3], [3, 3, 0], [0, 0, 0]]))
-    np.testing.assert_array_equal(senders, [[1, -1, 2], [0, 0, -1], [0, 0, 0]])
+    exchange = PerfectChannel().exchange(view, np.array([[0, 1, 3], [3, 3, 0], [0, 0, 0]]))
+    held = np.array([[100.0], [101.0], [102.0]])  # what each row holds, per row
+    tokens, arrived = exchange.round(0, held)
+    np.testing.assert_array_equal(tokens[:, 0], [101, 100, 100])
+    np.testing.assert_array_equal(exchange.round(1, held)[1], [False, True, True])
+    np.testing.assert_array_equal(exchange.round(2, held, fill=-1)[0][:, 0], [102, -1, 100])
+
+
+def test_a_neighbour_read_by_several_in_a_round_gives_only_to_the_first_in_the_sweep():
+    view = face_view([[1, -1, -1, -1, -1, -1], [-1, -1, -1, 0, -1, -1], [-1, -1, -1, 1, -1, -1]])
+    faces = np.array([[0], [3], [3]])  # rows 0 and 2 both read row 1
+    held = np.array([[5.0], [6.0], [7.0]])
+    for rank, first in (([0, 1, 2], 0), ([2, 1, 0], 2)):
+        ranked = dataclasses.replace(
+            view, _routing=dataclasses.replace(view._routing, scan_rank=np.array(rank)))
+        tokens, arrived = PerfectChannel().exchange(ranked, faces, first_reader_only=True).round(
+            0, held)
+        np.testing.assert_array_equal(arrived, [first == 0, True, first == 2])
+        assert tokens[first, 0] == 6.0 and tokens[2 - first, 0] == 0.0
 
 
 def test_a_lost_message_reads_as_nothing_in_the_exchange_and_the_move_force():
     class Deaf(PerfectChannel):
-        def senders(self, view, faces):
-            return np.full(faces.shape, -1)
+        def exchange(self, view, faces, first_reader_only=False):
+            return Rounds(view, np.full(faces.shape, -1), first_reader_only)
 
-        def read(self, view, values, fill=0):
-            heard = np.zeros(view.neighbour.shape, bool)
-            return np.full(view.neighbour.shape, float(fill)), heard
+        def read(self, view, fill=0):
+            return deliver(view, np.zeros(view.occupied.shape, bool), fill)
 
-    view = face_view([[1, -1, -1, -1, -1, -1], [-1, -1, -1, 0, -1, -1]])
-    counts = turing.exchange_tokens(view, Deaf(), 2, turing.TuringParams(), np.random.default_rng(1))
+    P = np.array([5.0, 1.0])
+    view = face_view([[1, -1, -1, -1, -1, -1], [-1, -1, -1, 0, -1, -1]], broadcast=P)
+    counts = turing.exchange_tokens(view, Deaf(), turing.TuringParams(), np.random.default_rng(1))
     np.testing.assert_array_equal(counts[:, 0], [1, 1])
     assert counts[:, 1:].sum() == 0  # nothing arrived: only the module's own token
-    P = np.array([5.0, 1.0])
-    heard = turing.move_force(view, P[[0]], *Deaf().read(view, P), np.array([1]), np.zeros(1),
+    heard = turing.move_force(view, P[[0]], *Deaf().read(view), np.array([1]), np.zeros(1),
                               turing.TuringParams(p=8, r=0))
     assert heard[0] == pytest.approx(0.0)  # no neighbour heard: no attraction at all
+
+
+def test_a_view_is_read_only_and_names_no_module():
+    view = face_view([[1, -1, -1, -1, -1, -1], [-1, -1, -1, 0, -1, -1]], broadcast=[1.0, 2.0])
+    public = [f.name for f in dataclasses.fields(view) if not f.name.startswith("_")]
+    assert "neighbour" not in public and "rows" not in public and "scan_rank" not in public
+    for name in public:
+        array = getattr(view, name)
+        if array is not None:
+            with pytest.raises(ValueError, match="read-only"):
+                array[...] = 0
+    with pytest.raises(ValueError, match="read-only"):
+        view._routing.neighbour[...] = 0
 
 
 def test_the_baseline_controller_moves_towards_the_light_under_the_guard():
     # two modules side by side, light straight up (+y) for both
     view = face_view([[1, -1, -1, -1, -1, -1], [-1, -1, -1, 0, -1, -1]],
-                     light_dir=[[0, 1], [0, 1]], light=[2, 2])
+                     light_dir=[[0, 1], [0, 1]], light=[2, 2], broadcast=np.zeros(2))
     ctl = registry.controller_class("baseline")({"move_probability": 1.0})
     faces = ctl.moves(view, PerfectChannel(), np.zeros(2), np.zeros((2, 2)))
     np.testing.assert_array_equal(faces, [1, 2])  # the allowed faces nearest to "up"

@@ -33,8 +33,15 @@ def within(observed: float, p: float, n: int, sigmas: float = 5.0) -> bool:
 
 
 def full_view(n: int):
-    """n modules with a neighbour on every face."""
-    return face_view(np.tile(np.arange(6), (n, 1)))
+    """n modules with a neighbour on every face (modules 0..5), each broadcasting 1 + its row."""
+    return face_view(np.tile(np.arange(6), (n, 1)), broadcast=np.arange(n) + 1.0)
+
+
+def exchange_arrivals(channel, view, faces) -> np.ndarray:
+    """(n, rounds) which of the exchange's reads of `faces` arrived."""
+    exchange = channel.exchange(view, faces)
+    held = np.ones((len(view), 1))
+    return np.stack([exchange.round(t, held)[1] for t in range(faces.shape[1])], axis=1)
 
 
 @pytest.mark.parametrize("rate", [0.9, 0.5])
@@ -42,14 +49,14 @@ def test_messages_arrive_at_their_success_rate_on_occupied_faces_only(rate):
     channel = LossyChannel(rate, np.random.default_rng(1))
     view = full_view(2000)
     faces = np.random.default_rng(2).integers(0, 6, size=(2000, 10))
-    arrived = channel.senders(view, faces) >= 0
+    arrived = exchange_arrivals(channel, view, faces)
     assert within(arrived.mean(), rate, arrived.size)
-    values, heard = channel.read(view, np.arange(6.0) + 1)
+    values, heard = channel.read(view)
     assert within(heard.mean(), rate, heard.size)
     assert (values[heard] > 0).all() and (values[~heard] == 0).all()
-    empty = face_view(np.full((50, 6), -1))
-    assert not channel.read(empty, np.ones(6))[1].any()
-    assert (channel.senders(empty, faces[:50]) == -1).all()
+    empty = face_view(np.full((50, 6), -1), broadcast=np.ones(50))
+    assert not channel.read(empty)[1].any()
+    assert not exchange_arrivals(channel, empty, faces[:50]).any()
 
 
 def test_face_sensing_errors_match_their_rates():
@@ -61,13 +68,15 @@ def test_face_sensing_errors_match_their_rates():
     blocked[:, 5] = True
     view = face_view(neighbour, blocked=blocked)
     seen = hw.sense(view)
-    missed = (seen.neighbour[:, :3] < 0)
+    missed = ~seen.occupied[:, :3]
     assert within(missed.mean(), 0.2, missed.size)
-    assert (seen.neighbour[:, :3][~missed] == neighbour[:, :3][~missed]).all()
+    routed = seen._routing.neighbour  # a missed neighbour's messages do not arrive either
+    assert (routed[:, :3][missed] == -1).all()
+    assert (routed[:, :3][~missed] == neighbour[:, :3][~missed]).all()
     assert not seen.blocked[:, :3][missed].any()  # a missed neighbour reads empty
     phantom = seen.blocked[:, 3:5]
     assert within(phantom.mean(), 0.1, phantom.size)
-    assert seen.blocked[:, 5].all() and (seen.neighbour[:, 3:] == -1).all()
+    assert seen.blocked[:, 5].all() and not seen.occupied[:, 3:].any()
     assert not (seen.linked & ~(seen.occupied & np.roll(seen.occupied, -1, axis=1))).any()
 
 

@@ -40,7 +40,7 @@ def centre_potential(occupied: np.ndarray, picks_by_cell: np.ndarray, rounds: in
         success, miss, loss_draws, miss_draws = hardware
         view = sense(view, HardwareParams(face_miss_rate=miss), ScriptedUniform(miss_draws[cells]))
         channel = LossyChannel(success, ScriptedUniform(loss_draws[cells]))
-    counts = turing.exchange_tokens(view, channel, len(cells), TuringParams(X=8, rounds=rounds),
+    counts = turing.exchange_tokens(view, channel, TuringParams(X=8, rounds=rounds),
                                     ScriptedRng(picks_by_cell[cells]))
     return turing.potential(counts, 0.3)[0]
 

@@ -78,12 +78,12 @@ def test_view_faces_follow_bearings_in_the_body_frame():
     hexagon = [[10, 10]] + [list(np.array([10, 10]) + _unit(k * np.pi / 3)) for k in range(6)]
     sub = _placed(hexagon)
     view = sub.view(np.arange(7))
-    np.testing.assert_array_equal(view.neighbour[0], np.arange(1, 7))
+    np.testing.assert_array_equal(view._routing.neighbour[0], np.arange(1, 7))
     assert view.linked[0].all() and not view.blocked[0].any()
     # turn the centre module's body: the same neighbours now sit one face lower
     sub.bonds.bodies[0].angle = np.pi / 3
     sub.sense_bodies()
-    np.testing.assert_array_equal(sub.view(np.arange(1)).neighbour[0], np.roll(np.arange(1, 7), -1))
+    np.testing.assert_array_equal(sub.view(np.arange(1))._routing.neighbour[0], np.roll(np.arange(1, 7), -1))
 
 
 def test_neighbours_that_do_not_touch_are_not_linked():
@@ -91,7 +91,7 @@ def test_neighbours_that_do_not_touch_are_not_linked():
     # are not one contiguous run
     sub = _placed([[10, 10], [11, 10], list(np.array([10, 10]) + _unit(np.radians(85)))])
     view = sub.view(np.arange(1))
-    assert view.neighbour[0, 0] == 1 and view.neighbour[0, 1] == 2
+    assert view._routing.neighbour[0, 0] == 1 and view._routing.neighbour[0, 1] == 2
     assert not view.linked[0, 0]
 
 
@@ -113,8 +113,8 @@ def test_single_move_arrives_touches_its_pivot_and_latches(seed):
                   and (view.occupied[2, (f - 1) % 6] or view.occupied[2, (f + 1) % 6])]
     face = candidates[rng.integers(len(candidates))]
     slot = sub.sensed.slots[2, face].copy()
-    pivot = view.neighbour[2, (face - 1) % 6]
-    pivot = pivot if pivot >= 0 else view.neighbour[2, (face + 1) % 6]
+    pivot = view._routing.neighbour[2, (face - 1) % 6]
+    pivot = pivot if pivot >= 0 else view._routing.neighbour[2, (face + 1) % 6]
     assert _command_move(sub, 2, face)
     _advance(sub, sub.params.move_timeout)
     assert not sub.moves.moving[2] and sub.moves.completed == 1
@@ -134,7 +134,7 @@ def test_no_move_into_an_occupied_or_walled_slot(seed):
     filled = np.vstack([positions, positions[1] + _unit(turn + np.pi / 3)])
     sub = _placed(filled)
     view = sub.view(np.arange(4))
-    occupied_face = next(f for f in range(FACES) if view.neighbour[2, f] == 3)
+    occupied_face = next(f for f in range(FACES) if view._routing.neighbour[2, f] == 3)
     assert not _command_move(sub, 2, occupied_face)
     # a wall where the slot would be: the face is blocked, the module stays. The mover and its
     # pivot stand one behind the other along the wall, so that of the two candidate faces
@@ -223,7 +223,7 @@ def test_a_slot_where_the_module_already_is_is_no_move():
     sub = _placed([[10, 10], list(np.array([10, 10]) + _unit(np.radians(32))),
                    list(np.array([10, 10]) + _unit(np.radians(208)))])
     view = sub.view(np.arange(1))
-    assert view.neighbour[0, 1] == 1 and view.neighbour[0, 3] == 2
+    assert view._routing.neighbour[0, 1] == 1 and view._routing.neighbour[0, 3] == 2
     assert view.blocked[0, 2] and not allowed_targets(view)[0]
 
 
@@ -329,7 +329,7 @@ def test_a_revived_module_is_seen_as_active_by_the_next_round():
         decide = sub.controller.moves  # asked once a round, for the modules still waiting
 
         def recording(*args):
-            rounds.append((sub.active.copy(), sub.sensed.view.neighbour.copy(),
+            rounds.append((sub.active.copy(), sub.sensed.view._routing.neighbour.copy(),
                            sub.positions.copy()))
             return decide(*args)
 

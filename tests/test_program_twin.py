@@ -15,7 +15,7 @@ from physswarm.scenario import world as worlds
 from physswarm.core.geometry import HexGrid
 from physswarm.substrates.lattice.substrate import program_face_vectors, program_sweep_ranks, program_wall_shadow
 from physswarm.runner.run import make_substrate, metrics_csv, run
-from physswarm.core.view import LIGHT_LIT, FaceView
+from physswarm.core.view import LIGHT_LIT, routed_view
 
 PROGRAM_KEYS = {"sweep_order": "program", "revisit": True, "revival": "sweep",
                 "revival_ignores_first": True, "potential_on": "cell", "light_frame": "program",
@@ -88,10 +88,9 @@ def one_module_view(neighbours, light_dir=(0.0, 0.0)):
     nb = np.full((1, 6), -1)
     for face, module in neighbours.items():
         nb[0, face] = module
-    return FaceView(rows=np.array([0]), neighbour=nb, blocked=np.zeros((1, 6), bool),
-                    wall=np.zeros((1, 6), bool), linked=np.ones((1, 6), bool),
-                    light_dir=np.array([light_dir]), light=np.array([LIGHT_LIT]),
-                    scan_rank=np.array([0]))
+    return routed_view(np.array([0]), nb, np.array([0]), blocked=np.zeros((1, 6), bool),
+                       wall=np.zeros((1, 6), bool), linked=np.ones((1, 6), bool),
+                       light_dir=np.array([light_dir]), light=np.array([LIGHT_LIT]))
 
 
 @pytest.mark.parametrize("face, expected", [(5, -np.inf), (1, -np.inf), (4, np.inf),
@@ -233,7 +232,7 @@ def test_exchange_first_reader_is_ranked_by_the_program_sweep():
     sub.step_number = 1  # both backwards: the last cell comes first
     view = sub.view(np.arange(sub.n_modules))
     expected = program_sweep_ranks(sub.grid)[1][sub.cell]
-    np.testing.assert_array_equal(view.scan_rank, expected)
+    np.testing.assert_array_equal(view._routing.scan_rank, expected)
 
 
 # --- the preset, the physics substrate, byte-identity -------------------------------------

@@ -51,12 +51,11 @@ class FlippedPotential(TuringController):
 class NoGuard(TuringController):
     """The connectivity guard removed: any empty face beside a neighbour is a candidate."""
 
-    def moves(self, view, channel, potential_of, noise):
+    def moves(self, view, channel, own, noise):
         occ = view.occupied
         candidates = view.empty & (occ[:, turing.PREVIOUS] | occ[:, NEXT_FACE])
-        own = potential_of[view.rows]
         target = turing.choose_face(turing.face_bits(candidates), noise[:, 0])
-        heard_potential, heard = channel.read(view, potential_of)
+        heard_potential, heard = channel.read(view)
         force = turing.move_force(view, own, heard_potential, heard, np.maximum(target, 0),
                                   noise[:, 1], self.params)
         return np.where((target >= 0) & (own > 0) & (force > 0), target, -1)
@@ -65,9 +64,9 @@ class NoGuard(TuringController):
 class NoLight(TuringController):
     """The light term dropped: the moves are decided as if no light reached any module."""
 
-    def moves(self, view, channel, potential_of, noise):
+    def moves(self, view, channel, own_potential, noise):
         dark = replace(view, light=np.full(len(view), LIGHT_NONE, np.int8))
-        return super().moves(dark, channel, potential_of, noise)
+        return super().moves(dark, channel, own_potential, noise)
 
 
 class DoubledRandom(TuringController):
@@ -95,8 +94,8 @@ class OneChangedMove(TuringController):
         self.step += 1  # drawn once per control step
         return super().draw_move_noise(rng, n)
 
-    def moves(self, view, channel, potential_of, noise):
-        faces = super().moves(view, channel, potential_of, noise)
+    def moves(self, view, channel, own_potential, noise):
+        faces = super().moves(view, channel, own_potential, noise)
         going = np.flatnonzero(faces >= 0)
         if self.step == self.AT_STEP and not self.changed and going.size:
             faces[going[0]] = -1
@@ -105,18 +104,18 @@ class OneChangedMove(TuringController):
 
 
 class WrongShape(TuringController):
-    def moves(self, view, channel, potential_of, noise):
+    def moves(self, view, channel, own_potential, noise):
         return np.full(len(view) + 1, -1)
 
 
 class FaceOutOfRange(TuringController):
-    def moves(self, view, channel, potential_of, noise):
+    def moves(self, view, channel, own_potential, noise):
         return np.full(len(view), 7)
 
 
 class NotANumber(TuringController):
-    def potentials(self, view, channel, n_modules, rng):
-        return np.full(n_modules, np.nan)
+    def potentials(self, view, channel, rng):
+        return np.full(len(view), np.nan)
 
 
 # --- the committed baseline ------------------------------------------------------------------

@@ -17,7 +17,7 @@ from physswarm.core.view import FACE_DIRECTIONS, LIGHT_LIT, LIGHT_NONE, LIGHT_SH
 
 def exchange(view, picks, **params):
     prm = TuringParams(**params)
-    return turing.exchange_tokens(view, PerfectChannel(), len(view.rows), prm, ScriptedRng(picks))
+    return turing.exchange_tokens(view, PerfectChannel(), prm, ScriptedRng(picks))
 
 
 def test_two_modules_three_rounds_by_hand():
@@ -50,7 +50,7 @@ def test_full_hexagon_of_seven_by_hand():
     centre = (10, 10)  # even row
     ring = [(11, 10), (10, 11), (9, 11), (9, 10), (9, 9), (10, 9)]  # centre's faces 0..5
     view = lattice_view([centre] + ring)
-    assert list(view.neighbour[0]) == [1, 2, 3, 4, 5, 6]
+    assert list(view._routing.neighbour[0]) == [1, 2, 3, 4, 5, 6] and view.occupied[0].all()
     k = np.arange(6)
     # Round 1 all read the centre (ring k sees it on face k+3) / the centre reads ring 0.
     # Round 2 even ring modules read ring k+1 (face k+2), odd ones an empty outer face (k);
@@ -85,27 +85,36 @@ def test_program_variant_gives_a_neighbour_only_to_its_first_reader():
     np.testing.assert_array_equal(counts, [[0, 1, 0, 0], [0, 1, 0, 0], [0, 0, 0, 0]])
 
 
-def test_program_variant_on_a_crowd_matches_a_by_hand_reading(rng):
-    # 40 modules reading random rows (40: nothing) over 6 rounds, scan ranks shuffled: each
-    # round the buffer (never cleared) gains, for each row read, its reader first by rank only
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_program_variant_on_a_crowd_matches_a_by_hand_reading(seed):
+    # 40 of the 64 cells of an 8 x 8 patch, random faces read over 6 rounds, scan ranks
+    # shuffled: each round the buffer (never cleared) gains, for each module read, its reader
+    # first by rank only
+    rng = np.random.default_rng(seed)
     n, rounds, X = 40, 6, 8
-    sources = rng.integers(0, n + 1, size=(n, rounds))
+    cells = [divmod(int(c), 8) for c in rng.permutation(64)[:n]]
+    view = lattice_view(cells)
     rank = rng.permutation(n)
-    counts = np.zeros((n + 1, X))
-    counts[:n, 0] = 1
+    view = dataclasses.replace(view, _routing=dataclasses.replace(view._routing, scan_rank=rank))
+    picks = rng.integers(0, 6, size=(n, rounds))
+    sources = np.take_along_axis(view._routing.neighbour, picks, axis=1)  # -1: nothing
+    assert (sources >= 0).mean() > 0.3  # a crowd: many reads find a neighbour
+    counts = np.zeros((n, X))
+    counts[:, 0] = 1
     buffer = np.zeros_like(counts)
     for t in range(rounds):
-        for s in set(sources[:, t]) - {n}:
+        for s in set(sources[:, t]) - {-1}:
             first = min(np.flatnonzero(sources[:, t] == s), key=lambda i: rank[i])
             buffer[first, 1:] += counts[s, :-1]
         counts = buffer.copy()
-    np.testing.assert_array_equal(turing._program_exchange_rounds(sources, rank, X), counts)
+    np.testing.assert_array_equal(exchange(view, picks, X=X, rounds=rounds, exchange="program"),
+                                  counts)
 
 
-def test_dormant_and_outside_modules_hold_no_tokens():
-    view = lattice_view([(5, 4), (6, 4)], rows=[0])
-    counts = turing.exchange_tokens(view, PerfectChannel(), 3, TuringParams(), np.random.default_rng(0))
-    assert counts[1:].sum() == 0 and counts[0, 0] == 1
+def test_a_neighbour_outside_the_exchange_sends_no_tokens():
+    view = lattice_view([(5, 4), (6, 4)], rows=[0])  # module 1 on face 0 is not in the view
+    counts = exchange(view, [[0, 0, 0]], X=4, rounds=3)
+    np.testing.assert_array_equal(counts, [[1, 0, 0, 0]])
 
 
 # --- guard and candidates -------------------------------------------------------------------
@@ -176,8 +185,8 @@ def test_candidate_choice_is_uniform(rng):
 def test_potential_attraction_by_hand():
     nb = np.array([[1, -1, -1, -1, 2, -1]])
     P = np.array([10.0, 20.0, 5.0])
-    view = face_view(nb)
-    force = turing.move_force(view, P[[0]], *PerfectChannel().read(view, P), np.array([1]), np.zeros(1),
+    view = face_view(nb, broadcast=P)
+    force = turing.move_force(view, P[[0]], *PerfectChannel().read(view), np.array([1]), np.zeros(1),
                               TuringParams(p=8, r=0))
     # face 0 beside target 1: 0.866 * (1 + 8 * 10/10); face 4 opposite: -1 * (1 + 8 * -5/10)
     assert force[0] == pytest.approx(0.866 * 9 + 3.0)
@@ -197,17 +206,18 @@ def test_light_term_in_shadows():
 
 def test_random_force_decides_a_balanced_move():
     # one neighbour on face 0 with the same potential: target 1 or 5 gets 0.866 * 1
-    view = face_view([[1, -1, -1, -1, -1, -1]] * 3)
     P = np.array([5.0, 5.0, 5.0])
+    view = face_view([[1, -1, -1, -1, -1, -1]] * 3, broadcast=P)
     noise = np.array([[0.1, -1.0], [0.1, 0.0], [0.1, 1.0]])
     faces = turing.choose_moves(view, PerfectChannel(), P, noise, TuringParams(r=1))
     np.testing.assert_array_equal(faces, [-1, 1, 1])  # 0.866 - 1 < 0 stays
 
 
 def test_modules_without_positive_potential_never_move():
-    view = face_view([[1, -1, -1, -1, -1, -1]] * 2)
     P = np.array([0.0, -1.0, 5.0])
-    faces = turing.choose_moves(view, PerfectChannel(), P, np.array([[0.5, 1.0]] * 2), TuringParams(p=0, r=10))
+    view = face_view([[1, -1, -1, -1, -1, -1]] * 2, broadcast=P)
+    faces = turing.choose_moves(view, PerfectChannel(), P[:2], np.array([[0.5, 1.0]] * 2),
+                                TuringParams(p=0, r=10))
     np.testing.assert_array_equal(faces, [-1, -1])
 
 
@@ -227,18 +237,18 @@ def test_compiled_decision_is_choose_moves_to_the_bit(rng, guard, candidate, for
     linked = occ & np.roll(occ, -1, axis=1) & (rng.random((n, 6)) < 0.9)
     neighbour = np.where(occ, rng.integers(0, n, size=(n, 6)), -1)
     angle = rng.uniform(0, 2 * np.pi, n)
+    P = rng.choice([0.0, -0.0, -1.2, 0.4, 1.6, 2.0, 3.8, 6.0], size=n)
     view = face_view(neighbour, blocked, linked, np.stack([np.cos(angle), np.sin(angle)], 1),
-                     rng.integers(0, 3, n))
+                     rng.integers(0, 3, n), broadcast=P)
     if sensed_dots:
         view = dataclasses.replace(view, light_dots=np.round(view.light_dir @ FACE_DIRECTIONS.T, 1))
-    P = rng.choice([0.0, -0.0, -1.2, 0.4, 1.6, 2.0, 3.8, 6.0], size=n)
     prm = TuringParams(p=8, l=10, r=1, guard=guard, candidate=candidate,
                        force_division=force_division, shadow_transmission=0.5)
     noise = turing.draw_move_noise(rng, n, prm)
     expected = turing.choose_moves(view, PerfectChannel(), P, noise, prm)
     moves = turing.TuringController({**vars(prm)}).compiled_moves()
     bits = [turing.face_bits(f) for f in (view.occupied, view.empty, view.linked)]
-    heard_value, heard = PerfectChannel().read(view, P)
+    heard_value, heard = PerfectChannel().read(view)
     dots = view.light_dots if sensed_dots else view.light_dir @ FACE_DIRECTIONS.T  # all rows at once, as choose_moves
     got = [moves.kernel(bits[0][i], bits[1][i], bits[2][i], P[i], heard_value[i], heard[i],
                         dots[i], view.light[i], noise[i], moves.rule) for i in range(n)]

@@ -1,10 +1,12 @@
 """The contracts between the parts of a run: controller, message channel, substrate, observer.
 
 A *controller* is a module program vectorised over modules. It sees only a `FaceView` (what is
-on each of a module's six faces, and its light sensing), its own state (arrays indexed like the
-substrate's modules, read and written at the view's ``rows``) and the numpy `Generator` it is
-handed; what its neighbours send it reaches it only through the `MessageChannel` the substrate
-hands it. A *substrate* owns positions, geometry and physics: it builds views, carries out the
+on each of a module's six faces, and its light sensing), its own per-row inputs (its potential,
+its draws) and the numpy `Generator` it is handed; what its neighbours send it reaches it only
+through the `MessageChannel` the substrate hands it, by face. No module index reaches it: its
+per-module inputs and outputs are one per row of the view it is handed, in the rows' order,
+and the substrate keeps which module each row is (the view's private `Routing`). A
+*substrate* owns positions, geometry and physics: it builds views, carries out the
 controller's decisions and shows snapshots.
 
 One control step runs the phases in the order of the paper (`control_step`); the substrates
@@ -22,41 +24,100 @@ from physswarm.core.snapshot import Scene, Snapshot
 from physswarm.core.view import FACES, FaceView
 
 
+class Exchange(Protocol):
+    """The rounds of one token exchange among the rows of a view (`MessageChannel.exchange`)."""
+
+    def round(self, t: int, held: np.ndarray, fill=0) -> tuple[np.ndarray, np.ndarray]:
+        """(what each row receives in round t, (n,) whether it arrived): the `held` row of the
+        module on the face it reads this round; `fill` where nothing arrives. `held` has one
+        row per row of the view: what each module holds at the start of the round."""
+        ...
+
+
 class MessageChannel(Protocol):
-    """How messages from face neighbours reach a module: the only way a controller reads them.
+    """How messages from face neighbours reach a module: the only way a controller reads them,
+    always by face.
 
     Perfect hardware (`PerfectChannel`) delivers every message; an imperfect one may lose some
     without the controller's rule changing.
     """
 
-    def senders(self, view: FaceView, faces: np.ndarray) -> np.ndarray:
-        """Routing index of the module whose message arrives on face ``faces[i, t]`` of row i
-        (-1: nothing arrives); `faces` is (n, reads). A controller gathers what those modules
-        broadcast with the index, never using it as an identity."""
+    def exchange(self, view: FaceView, faces: np.ndarray, first_reader_only: bool = False
+                 ) -> Exchange:
+        """The token exchange in which row i reads face ``faces[i, t]`` in round t (`faces`:
+        (n, rounds)); a message comes only from a module that is itself a row of the view.
+        With `first_reader_only` (the published program's exchange), of the rows reading one
+        module in a round only the first in the program's sweep receives."""
         ...
 
-    def read(self, view: FaceView, values: np.ndarray, fill=0) -> tuple[np.ndarray, np.ndarray]:
-        """(what each face's neighbour broadcasts, (n, 6) whether it arrived): ``values`` is
-        indexed by module; faces where nothing arrived read `fill`."""
+    def read(self, view: FaceView, fill=0) -> tuple[np.ndarray, np.ndarray]:
+        """((n, 6) what the neighbour on each face broadcasts this step (its potential),
+        (n, 6) whether it arrived); faces where nothing arrived read `fill`."""
         ...
+
+
+class Rounds:
+    """An `Exchange` by the substrate's routing: the row on each face read, per round.
+
+    `senders` (n, rounds) are the modules whose messages the channel lets through (-1: none);
+    a sender that is not a row of the view (asleep, or not in the exchange) sends nothing.
+    """
+
+    def __init__(self, view: FaceView, senders: np.ndarray, first_reader_only: bool):
+        routing, n = view._routing, len(view)
+        size = max(int(senders.max(initial=-1)), int(routing.rows.max(initial=-1))) + 2
+        local = np.full(size, n)  # row of each module, n for none (the last entry: sender -1)
+        local[routing.rows] = np.arange(n)
+        self._sources = local[senders]
+        self._arrives = self._sources < n
+        if first_reader_only:
+            self._arrives &= first_readers(self._sources, routing.scan_rank)
+
+    def round(self, t: int, held: np.ndarray, fill=0) -> tuple[np.ndarray, np.ndarray]:
+        arrived = self._arrives[:, t]
+        mask = arrived.reshape(arrived.shape + (1,) * (held.ndim - 1))
+        return np.where(mask, held[np.minimum(self._sources[:, t], len(held) - 1)], fill), arrived
+
+
+def first_readers(sources: np.ndarray, scan_rank: np.ndarray) -> np.ndarray:
+    """(n, rounds): is row i, reading row ``sources[i, t]`` in round t (n: none), the first
+    of that row's readers in `scan_rank` order (ties: the lower row)."""
+    n, rounds = sources.shape
+    turn = np.broadcast_to(np.arange(rounds), (n, rounds)).ravel()
+    source = sources.ravel()
+    order = np.lexsort((np.repeat(scan_rank, rounds), source, turn))
+    first = np.ones(order.size, dtype=bool)
+    first[1:] = (turn[order][1:] != turn[order][:-1]) | (source[order][1:] != source[order][:-1])
+    out = np.zeros(order.size, dtype=bool)
+    out[order[first]] = True
+    return out.reshape(n, rounds)
+
+
+def routed_senders(view: FaceView, faces: np.ndarray) -> np.ndarray:
+    """(n, reads) the module on face ``faces[i, t]`` of row i (-1: none), by the routing."""
+    return np.take_along_axis(view._routing.neighbour, faces, axis=1)
 
 
 class PerfectChannel:
     """Every message from an active neighbour arrives."""
 
-    def senders(self, view: FaceView, faces: np.ndarray) -> np.ndarray:
-        return np.take_along_axis(view.neighbour, faces, axis=1)
+    def exchange(self, view: FaceView, faces: np.ndarray, first_reader_only: bool = False
+                 ) -> Rounds:
+        return Rounds(view, routed_senders(view, faces), first_reader_only)
 
-    def read(self, view: FaceView, values: np.ndarray, fill=0) -> tuple[np.ndarray, np.ndarray]:
-        return deliver(view, values, view.occupied, fill)
+    def read(self, view: FaceView, fill=0) -> tuple[np.ndarray, np.ndarray]:
+        return deliver(view, view.occupied, fill)
 
 
-def deliver(view: FaceView, values: np.ndarray, arrived: np.ndarray, fill=0
-            ) -> tuple[np.ndarray, np.ndarray]:
-    """`MessageChannel.read` for the messages that `arrived` ((n, 6), only on occupied faces)."""
-    gathered = values[np.maximum(view.neighbour, 0)]
-    mask = arrived.reshape(arrived.shape + (1,) * (values.ndim - 1))
-    return np.where(mask, gathered, fill), arrived
+def deliver(view: FaceView, arrived: np.ndarray, fill=0) -> tuple[np.ndarray, np.ndarray]:
+    """`MessageChannel.read` for the messages that `arrived` ((n, 6), only on occupied faces):
+    the broadcasts of the modules on the faces, by the view's routing."""
+    routing = view._routing
+    if routing is None or routing.broadcast is None:
+        raise ValueError("this view carries no broadcasts to read (the substrate builds "
+                         "views with them)")
+    gathered = routing.broadcast[np.maximum(routing.neighbour, 0)]
+    return np.where(arrived, gathered, fill), arrived
 
 
 class Controller(Protocol):
@@ -64,12 +125,16 @@ class Controller(Protocol):
 
     Built from the resolved world parameters (``Controller(params)``); `KEYS` declares the world
     keys it reads, with their defaults and allowed ranges. Faces are numbered as in
-    `physswarm.core.view`; a face choice is 0..5, or -1 for "stay". Methods called with a view return
-    one value per row of the view.
+    `physswarm.core.view`; a face choice is 0..5, or -1 for "stay". A method called with a view
+    takes and returns one value per row of the view, in its rows' order; a row has no name
+    or number, and a decision must not depend on the rows' order or on modules beyond the
+    faces (`physswarm.testing.assert_local` checks a controller for that).
 
     A controller may also offer ``compiled_moves()``: its `moves` for one module at a time, as a
     numba function (see `physswarm.controllers.turing.CompiledMoves`), which the lattice then
-    calls from its own compiled loop; it must answer as `moves` does.
+    calls from its own compiled loop; it must answer as `moves` does. And ``idle_potential``:
+    the potential of a module that takes no part in a step's exchange (dormant), 0.0 if not
+    given.
     """
 
     name: str
@@ -82,21 +147,23 @@ class Controller(Protocol):
         `draw_uniform` draw per row."""
         ...
 
-    def potentials(self, view: FaceView, channel: MessageChannel, n_modules: int,
-                   rng: np.random.Generator) -> np.ndarray:
-        """(n_modules,) the value each active module of the view computes this step and
-        broadcasts (the Turing potential); 0 outside the view."""
+    def potentials(self, view: FaceView, channel: MessageChannel, rng: np.random.Generator
+                   ) -> np.ndarray:
+        """(n,) the value each active module of the view computes this step and broadcasts
+        (the Turing potential), one per row; the draws from `rng` are one row per module
+        (shape (n, ...))."""
         ...
 
     def revives(self, view: FaceView) -> np.ndarray:
         """Which dormant modules of the view become active."""
         ...
 
-    def moves(self, view: FaceView, channel: MessageChannel, potential_of: np.ndarray,
+    def moves(self, view: FaceView, channel: MessageChannel, own_potential: np.ndarray,
               noise: np.ndarray) -> np.ndarray:
         """The face each module of the view moves through (-1: stays), an empty face of its
-        view. `noise` is the rows' `draw_move_noise`, drawn once a step, so that a decision
-        taken again on a changed neighbourhood uses the same draws."""
+        view. `own_potential` is each row's own potential; the neighbours' arrive through
+        ``channel.read(view)``. `noise` is the rows' `draw_move_noise`, drawn once a step, so
+        that a decision taken again on a changed neighbourhood uses the same draws."""
         ...
 
     def goes_dormant(self, own_potential: np.ndarray, rng: np.random.Generator) -> np.ndarray:
@@ -191,7 +258,9 @@ class Observer(Protocol):
 def control_step(sub: Substrate, rng: np.random.Generator) -> None:
     """One control step, in the paper's order: 1 dormant walk, 2 light, 3 token exchange and
     potential, 4 revival, 5 moves, 6 dormancy. A module revived in this step took no part in
-    its exchange: its potential is 0, so it stays put until the next.
+    its exchange: its potential is the controller's ``idle_potential`` (0), so it stays put
+    until the next. The controller's potentials come one per row of the view of the modules
+    in the exchange; the substrate's `potential` holds them by module.
 
     Before it the hardware (`physswarm.hardware.imperfect`) lets modules fail and picks those that skip
     the step: a failed module is neither active nor dormant; a module that skips takes no
@@ -202,8 +271,9 @@ def control_step(sub: Substrate, rng: np.random.Generator) -> None:
     sub.walk_dormant(dormant, rng)
     sub.sense_light()
     active = np.flatnonzero(sub.active & hw.awake)
-    sub.potential = np.where(hw.awake, ctl.potentials(sub.view(active), sub.channel,
-                                                      sub.n_modules, rng), sub.potential)
+    computed = np.full(sub.n_modules, float(getattr(ctl, "idle_potential", 0.0)))
+    computed[active] = ctl.potentials(sub.view(active), sub.channel, rng)
+    sub.potential = np.where(hw.awake, computed, sub.potential)
     noise = ctl.draw_move_noise(rng, sub.n_modules)
     sub.move(noise, dormant, rng)
     active = np.flatnonzero(sub.active)
@@ -226,9 +296,22 @@ class CheckedController:
     def __init__(self, controller: Controller, label: str):
         self.inner, self.label = controller, label
         self.name, self.KEYS = getattr(controller, "name", label), controller.KEYS
+        self.idle_potential = float(getattr(controller, "idle_potential", 0.0))
 
     def _fail(self, method: str, problem: str):
         raise ControllerError(f"controller '{self.label}': {method} {problem}")
+
+    def _call(self, method: str, *args):
+        """The inner controller's answer; a write into a (read-only) view is an error naming
+        it, not numpy's traceback."""
+        try:
+            return getattr(self.inner, method)(*args)
+        except ValueError as error:
+            if "read-only" not in str(error):
+                raise
+            problem = str(error)
+        self._fail(method, f"wrote into its view, whose arrays are read-only ({problem}): "
+                           f"compute on a copy")
 
     def _per_row(self, method: str, out, n: int, kinds: str) -> np.ndarray:
         out = np.asarray(out)
@@ -238,32 +321,36 @@ class CheckedController:
             self._fail(method, f"returned {out.dtype} values (expected kind {kinds!r})")
         return out
 
-    def _faces(self, method: str, out, view: FaceView) -> np.ndarray:
-        faces = self._per_row(method, out, len(view), "iu")
+    def _faces(self, method: str, view: FaceView, *args) -> np.ndarray:
+        """`method`'s faces, each 0..5 or -1 and empty in the view as it was handed: `empty` is
+        computed before the controller runs, so nothing it does to the view reaches the check
+        (under imperfect hardware it is the sensed view: a controller moves on what it sensed)."""
+        empty = view.empty
+        faces = self._per_row(method, self._call(method, view, *args), len(view), "iu")
         bad = np.flatnonzero((faces < -1) | (faces >= FACES))
         if bad.size:
             self._fail(method, f"returned face {faces[bad[0]]} (faces are 0..5, -1 to stay)")
         going = np.flatnonzero(faces >= 0)
-        full = going[~view.empty[going, faces[going]]]
+        full = going[~empty[going, faces[going]]]
         if full.size:
             self._fail(method, f"chose face {faces[full[0]]}, which is not empty in the view")
         return faces
 
     def dormant_steps(self, view: FaceView, pick: np.ndarray) -> np.ndarray:
-        return self._faces("dormant_steps", self.inner.dormant_steps(view, pick), view)
+        return self._faces("dormant_steps", view, pick)
 
-    def potentials(self, view, channel, n_modules, rng) -> np.ndarray:
-        out = self._per_row("potentials", self.inner.potentials(view, channel, n_modules, rng),
-                            n_modules, "iuf").astype(float)
+    def potentials(self, view, channel, rng) -> np.ndarray:
+        out = self._per_row("potentials", self._call("potentials", view, channel, rng),
+                            len(view), "iuf").astype(float)
         if not np.isfinite(out).all():
             self._fail("potentials", "returned a value that is not finite (NaN or inf)")
         return out
 
     def revives(self, view: FaceView) -> np.ndarray:
-        return self._per_row("revives", self.inner.revives(view), len(view), "b")
+        return self._per_row("revives", self._call("revives", view), len(view), "b")
 
-    def moves(self, view, channel, potential_of, noise) -> np.ndarray:
-        return self._faces("moves", self.inner.moves(view, channel, potential_of, noise), view)
+    def moves(self, view, channel, own_potential, noise) -> np.ndarray:
+        return self._faces("moves", view, channel, own_potential, noise)
 
     def goes_dormant(self, own_potential, rng) -> np.ndarray:
         return self._per_row("goes_dormant", self.inner.goes_dormant(own_potential, rng),

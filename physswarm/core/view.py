@@ -4,15 +4,22 @@ Each module has six faces, numbered 0..5 counter-clockwise in its own body frame
 at angle 60k degrees, so faces k and k+1 (mod 6) are side by side. A substrate (the hex lattice,
 or Pymunk disks) builds a `FaceView` for some of its modules; a controller reads nothing else.
 
-`neighbour` holds routing indices: which module's broadcast sits on face k. A message reaches
-a controller through the substrate's `physswarm.core.contract.MessageChannel`, which gathers by
-these indices; a controller never uses them as an identity. `rows` tells which modules the view's rows describe, so a controller can
-read and write its own state in arrays indexed like the substrate's modules.
+A view is face-relative: its rows are modules with no name or number (row i is only "the i-th
+module handed in this call", and the rows come in any order), and each face says what is there,
+not who. What a neighbour sends reaches a controller only through the substrate's
+`physswarm.core.contract.MessageChannel`, by face. Which modules the rows are and which module
+sits on each face is the substrate's `Routing`, which rides on the view for the channel in the
+private field ``_routing``: the channel, the substrate and the hardware read it, a controller
+never does (Python cannot stop one that tries; `physswarm.testing.assert_local` catches one
+whose decisions change with it).
+
+Every array of a view is read-only, so that a controller cannot change what the contract check
+(`physswarm.core.contract.CheckedController`) and the substrate act on.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field, fields
 
 import numpy as np
 
@@ -27,12 +34,54 @@ LIGHT_SHADOWED = 1  # in another module's shadow (reached by diffraction / refle
 LIGHT_LIT = 2
 
 
+def read_only(array: np.ndarray | None) -> np.ndarray | None:
+    """A read-only view of `array` (the array itself is left writeable for its owner)."""
+    if array is None:
+        return None
+    frozen = np.asarray(array).view()
+    frozen.flags.writeable = False
+    return frozen
+
+
+def _freeze(obj) -> None:
+    """Make every array field of the frozen dataclass `obj` a read-only view."""
+    for f in fields(obj):
+        value = getattr(obj, f.name)
+        if isinstance(value, np.ndarray):
+            object.__setattr__(obj, f.name, read_only(value))
+
+
+@dataclass(frozen=True)
+class Routing:
+    """The substrate's side of a view: who the rows and the faces' neighbours are.
+
+    rows:      (n,) the module of each row.
+    neighbour: (n, 6) the module whose messages arrive on each face (the active module there,
+               as the view's sensors see it), -1 if none.
+    scan_rank: (n,) the order in which the published program's sweep visits the rows: the
+               first-reader rule of its token exchange (`MessageChannel.exchange`).
+    broadcast: (n_modules,) what every module broadcasts this step (its potential), by module;
+               None where the view is not for the moves.
+    """
+
+    rows: np.ndarray
+    neighbour: np.ndarray
+    scan_rank: np.ndarray
+    broadcast: np.ndarray | None = None
+
+    def __post_init__(self) -> None:
+        _freeze(self)
+
+    def take(self, rows: np.ndarray, broadcast: np.ndarray | None = None) -> "Routing":
+        """The routing of the rows `rows` (positions in this one), with `broadcast`."""
+        return Routing(self.rows[rows], self.neighbour[rows], self.scan_rank[rows], broadcast)
+
+
 @dataclass(frozen=True)
 class FaceView:
-    """Per-face local view of `rows.size` modules.
+    """Per-face local view of `len(view)` modules, one row each (read-only arrays).
 
-    rows:      (n,) module indices described by each row (own-state handle).
-    neighbour: (n, 6) index of the *active* module on each face, -1 if none.
+    occupied:  (n, 6) True where an active module sits on the face (one that sends messages).
     blocked:   (n, 6) True where the face holds something that is not an active module
                (a wall, a dormant module, or, in continuous space, a slot that does not fit):
                it is neither a neighbour nor a place to move into.
@@ -41,32 +90,36 @@ class FaceView:
                (always so on the lattice; not always between disks).
     light_dir: (n, 2) unit vector towards the light in the module's own frame (zeros if none).
     light:     (n,) exposure code, LIGHT_NONE / LIGHT_SHADOWED / LIGHT_LIT.
-    scan_rank: (n,) order in which the published program's sweep would visit these modules;
-               used only by its token-exchange variant, which depends on that order.
     light_dots: (n, 6) or None: the light direction's dot product with each face as the
                module's own sensors give it, when a substrate models sensors that are not
                exact (the program's lattice); None: computed from light_dir.
+    _routing:  the substrate's `Routing`, for the message channel only (not a controller's).
     """
 
-    rows: np.ndarray
-    neighbour: np.ndarray
+    occupied: np.ndarray
     blocked: np.ndarray
     wall: np.ndarray
     linked: np.ndarray
     light_dir: np.ndarray
     light: np.ndarray
-    scan_rank: np.ndarray
     light_dots: np.ndarray | None = None
+    _routing: Routing | None = field(default=None, repr=False, compare=False)
 
-    @property
-    def occupied(self) -> np.ndarray:
-        """(n, 6) True where an active module sits on the face."""
-        return self.neighbour >= 0
+    def __post_init__(self) -> None:
+        _freeze(self)
 
     @property
     def empty(self) -> np.ndarray:
         """(n, 6) True where nothing at all is on the face: a place a module could move into."""
-        return (self.neighbour < 0) & ~self.blocked
+        return ~self.occupied & ~self.blocked
 
     def __len__(self) -> int:
-        return int(self.rows.size)
+        return int(self.occupied.shape[0])
+
+
+def routed_view(rows: np.ndarray, neighbour: np.ndarray, scan_rank: np.ndarray,
+                broadcast: np.ndarray | None = None, **faces) -> FaceView:
+    """How a substrate builds a view: `faces` are its face fields; a face is occupied where
+    `neighbour` names a module (-1: none), and the routing goes with it."""
+    return FaceView(occupied=neighbour >= 0, **faces,
+                    _routing=Routing(rows, neighbour, scan_rank, broadcast))

@@ -33,7 +33,7 @@ from dataclasses import dataclass, fields, replace
 
 import numpy as np
 
-from physswarm.core.contract import MessageChannel, deliver
+from physswarm.core.contract import MessageChannel, Rounds, deliver, routed_senders
 from physswarm.core.geometry import NEXT_FACE
 from physswarm.core.keys import Key, one_of
 from physswarm.core.view import LIGHT_LIT, LIGHT_NONE, LIGHT_SHADOWED, FaceView
@@ -106,18 +106,22 @@ class HardwareParams:
 
 
 class LossyChannel:
-    """A `MessageChannel` that delivers each message read with probability `success`."""
+    """A `MessageChannel` that delivers each message read with probability `success`: one draw
+    per module and read, all of an exchange's rounds at once ((n, rounds)), then one per face
+    for a `read` ((n, 6))."""
 
     def __init__(self, success: float, rng: np.random.Generator):
         self.success, self.rng = success, rng
 
-    def senders(self, view: FaceView, faces: np.ndarray) -> np.ndarray:
-        sent = np.take_along_axis(view.neighbour, faces, axis=1)
-        return np.where(self.rng.random(faces.shape) < self.success, sent, -1)
+    def exchange(self, view: FaceView, faces: np.ndarray, first_reader_only: bool = False
+                 ) -> Rounds:
+        sent = routed_senders(view, faces)
+        return Rounds(view, np.where(self.rng.random(faces.shape) < self.success, sent, -1),
+                      first_reader_only)
 
-    def read(self, view: FaceView, values: np.ndarray, fill=0) -> tuple[np.ndarray, np.ndarray]:
-        arrived = view.occupied & (self.rng.random(view.neighbour.shape) < self.success)
-        return deliver(view, values, arrived, fill)
+    def read(self, view: FaceView, fill=0) -> tuple[np.ndarray, np.ndarray]:
+        arrived = view.occupied & (self.rng.random(view.occupied.shape) < self.success)
+        return deliver(view, arrived, fill)
 
 
 class Hardware:
@@ -162,7 +166,7 @@ class Hardware:
     def carried_out(self, view: FaceView, faces: np.ndarray) -> np.ndarray:
         """The faces chosen on a sensed view that the modules do go through: none for a
         module asleep this step or failed, none into a face that is not in fact empty."""
-        faces = np.where(self.awake[view.rows], faces, -1)
+        faces = np.where(self.awake[view._routing.rows], faces, -1)
         going = faces >= 0
         into = view.empty[np.arange(len(view)), np.maximum(faces, 0)]
         return np.where(going & into, faces, -1)
@@ -178,8 +182,10 @@ def sense(view: FaceView, p: HardwareParams, rng: np.random.Generator) -> FaceVi
     """`view` as faulty sensors report it: each neighbour missed with ``face_miss_rate`` (the
     face reads empty), each empty face read blocked with ``face_phantom_rate``, the light
     direction turned by Gaussian noise, and lit and shadowed swapped with ``light_flip_rate``
-    (no light, or a wall's shadow, stays so). Each draw is one module's own (a row)."""
-    neighbour, blocked = view.neighbour, view.blocked
+    (no light, or a wall's shadow, stays so). Each draw is one module's own (a row). A missed
+    neighbour's messages do not arrive either (the routing loses it too)."""
+    routing, blocked = view._routing, view.blocked
+    neighbour = routing.neighbour
     if p.face_miss_rate > 0:
         neighbour = np.where(rng.random(neighbour.shape) < p.face_miss_rate, -1, neighbour)
     if p.face_phantom_rate > 0:
@@ -192,9 +198,10 @@ def sense(view: FaceView, p: HardwareParams, rng: np.random.Generator) -> FaceVi
         flip = rng.random(len(view)) < p.light_flip_rate
         swapped = np.where(light == LIGHT_LIT, LIGHT_SHADOWED, LIGHT_LIT)
         light = np.where(flip & (light != LIGHT_NONE), swapped, light).astype(view.light.dtype)
-    return replace(view, neighbour=neighbour, blocked=blocked,
+    return replace(view, occupied=occupied, blocked=blocked,
                    linked=view.linked & occupied & occupied[:, NEXT_FACE],
-                   light_dir=light_dir, light=light)
+                   light_dir=light_dir, light=light,
+                   _routing=replace(routing, neighbour=neighbour))
 
 
 def rotate(vectors: np.ndarray, angle: np.ndarray) -> np.ndarray:
@@ -211,23 +218,25 @@ class HardwareController:
     def __init__(self, controller, hardware: Hardware):
         self.inner, self.hardware = controller, hardware
         self.name, self.KEYS = controller.name, controller.KEYS
+        self.idle_potential = float(getattr(controller, "idle_potential", 0.0))
 
     def dormant_steps(self, view: FaceView, pick: np.ndarray) -> np.ndarray:
         hw = self.hardware
         return hw.carried_out(view, self.inner.dormant_steps(hw.sense(view), pick))
 
-    def potentials(self, view: FaceView, channel: MessageChannel, n_modules: int,
-                   rng: np.random.Generator) -> np.ndarray:
-        return self.inner.potentials(self.hardware.sense(view), channel, n_modules, rng)
+    def potentials(self, view: FaceView, channel: MessageChannel, rng: np.random.Generator
+                   ) -> np.ndarray:
+        return self.inner.potentials(self.hardware.sense(view), channel, rng)
 
     def revives(self, view: FaceView) -> np.ndarray:
         hw = self.hardware
-        return self.inner.revives(hw.sense(view)) & hw.awake[view.rows]
+        return self.inner.revives(hw.sense(view)) & hw.awake[view._routing.rows]
 
-    def moves(self, view: FaceView, channel: MessageChannel, potential_of: np.ndarray,
+    def moves(self, view: FaceView, channel: MessageChannel, own_potential: np.ndarray,
               noise: np.ndarray) -> np.ndarray:
         hw = self.hardware
-        return hw.carried_out(view, self.inner.moves(hw.sense(view), channel, potential_of, noise))
+        return hw.carried_out(view, self.inner.moves(hw.sense(view), channel, own_potential,
+                                                     noise))
 
     def goes_dormant(self, own_potential: np.ndarray, rng: np.random.Generator) -> np.ndarray:
         return self.inner.goes_dormant(own_potential, rng)

@@ -25,7 +25,7 @@ from physswarm.core.contract import MessageChannel, PerfectChannel, control_step
 from physswarm.core.geometry import NEXT_FACE, HexGrid
 from physswarm.scenario.layout import start_cells
 from physswarm.core.snapshot import Scene, Snapshot
-from physswarm.core.view import LIGHT_LIT, LIGHT_NONE, LIGHT_SHADOWED, FaceView
+from physswarm.core.view import LIGHT_LIT, LIGHT_NONE, LIGHT_SHADOWED, FaceView, routed_view
 from physswarm.scenario.world import World
 
 #: A module this close to the light source's centre is on its cell or one of the six around it.
@@ -229,21 +229,22 @@ class LatticeSubstrate:
 
     # --- what a module sees -----------------------------------------------------------------
 
-    def view(self, rows: np.ndarray) -> FaceView:
-        """The exact lattice view of modules `rows`: the six neighbouring cells."""
+    def view(self, rows: np.ndarray, broadcast: np.ndarray | None = None) -> FaceView:
+        """The exact lattice view of modules `rows`: the six neighbouring cells. Its channel
+        reads `broadcast` (by module; default the modules' potentials)."""
         around = self.grid.neighbours[self.cell[rows]]
         there = self.occupant[around]
         active_there = (there >= 0) & self.active[np.maximum(there, 0)]
         wall = self.wall[around]
-        return FaceView(
-            rows=rows,
-            neighbour=np.where(active_there, there, -1),
+        return routed_view(
+            rows, np.where(active_there, there, -1),
+            self._sweep_rank()[self.cell[rows]] if self.program_sweep else self.cell[rows],
+            self.potential if broadcast is None else broadcast,
             blocked=wall | ((there >= 0) & ~active_there),
             wall=wall,
             linked=active_there & active_there[:, NEXT_FACE],
             light_dir=self.light_dir[rows],
             light=self.light_code[rows],
-            scan_rank=self._sweep_rank()[self.cell[rows]] if self.program_sweep else self.cell[rows],
             light_dots=self._program_light(rows)[1] if self.program_light and self.source is not None
             else None,
         )
@@ -326,13 +327,13 @@ class LatticeSubstrate:
                 and (draws is None or self.program_sweep)):
             self.moved = self._act_compiled(compiled(), active, on_cell, noise, draws, rng)
         else:
-            def potential_of() -> np.ndarray:
-                return self.potential if on_cell is None else on_cell[self.cell]
+            def decide(rows: np.ndarray) -> np.ndarray:
+                # with potential_on = "cell", the values left on the cells modules stand on now
+                values = self.potential if on_cell is None else on_cell[self.cell]
+                return ctl.moves(self.view(rows, values), self.channel, values[rows], noise[rows])
 
-            self.moved = self.act_in_order(
-                active, self._turns(active, rng),
-                lambda rows: ctl.moves(self.view(rows), self.channel, potential_of(), noise[rows]),
-                None if draws is None else self._revisit(noise, draws))
+            self.moved = self.act_in_order(active, self._turns(active, rng), decide,
+                                           None if draws is None else self._revisit(noise, draws))
         if on_cell is not None:
             self.potential = np.where(self.active, on_cell[self.cell], 0.0)
 
@@ -403,9 +404,12 @@ class LatticeSubstrate:
         view = self.view(rows)
         if self.ignored_in_revival < 0:
             return view
-        hidden = view.neighbour == self.ignored_in_revival
-        return dataclasses.replace(view, neighbour=np.where(hidden, -1, view.neighbour),
-                                   blocked=view.blocked | hidden)
+        routing = view._routing
+        hidden = routing.neighbour == self.ignored_in_revival
+        return dataclasses.replace(
+            view, occupied=view.occupied & ~hidden, blocked=view.blocked | hidden,
+            _routing=dataclasses.replace(routing, neighbour=np.where(hidden, -1,
+                                                                     routing.neighbour)))
 
     def fall_dormant(self, sleepers: np.ndarray) -> None:
         """Nothing holds a lattice module but its cell."""
@@ -477,7 +481,7 @@ class LatticeSubstrate:
     def contacts(self) -> np.ndarray:
         """(E, 2) pairs of active modules on neighbouring cells."""
         rows = np.flatnonzero(self.active)
-        nb = self.view(rows).neighbour
+        nb = self.view(rows)._routing.neighbour
         pairs = np.stack([np.repeat(rows, 6), nb.ravel()], axis=1)
         return pairs[pairs[:, 1] > pairs[:, 0]]
 

@@ -36,7 +36,7 @@ from physswarm.core import light as lightlib
 from physswarm.core.geometry import NEXT_FACE, SQRT3_2
 from physswarm.substrates.physics.motion import ARRIVAL
 from physswarm.substrates.physics.neighbours import Grid
-from physswarm.core.view import FACES, LIGHT_LIT, LIGHT_NONE, LIGHT_SHADOWED, FaceView
+from physswarm.core.view import FACES, LIGHT_LIT, LIGHT_NONE, LIGHT_SHADOWED, FaceView, routed_view
 
 SECTOR = np.pi / 3.0
 #: A slot fits if no other module centre is closer than this fraction of a contact distance.
@@ -190,9 +190,9 @@ def sense(positions: np.ndarray, angles: np.ndarray, active: np.ndarray, bonds, 
     blocked = dormant_there | wall | crowded  # all on empty faces
     seen = close[seen_mask]
     linked = see_each_other(neighbour, seen[:, 0] * n + seen[:, 1], n)  # seen is sorted
-    view = FaceView(rows=np.arange(n), neighbour=neighbour, blocked=blocked, wall=wall,
-                    linked=linked, light_dir=np.zeros((n, 2)), light=np.zeros(n, np.int8),
-                    scan_rank=_scan_rank(positions, geo))
+    view = routed_view(np.arange(n), neighbour, _scan_rank(positions, geo), blocked=blocked,
+                       wall=wall, linked=linked, light_dir=np.zeros((n, 2)),
+                       light=np.zeros(n, np.int8))
     return Sensed(view=view, slots=slots, seen=seen, latchable=latchable, near=near,
                   pivot=pivot, flank=flank, anchor=anchor)
 
@@ -296,9 +296,10 @@ def sense_light(source, positions: np.ndarray, angles: np.ndarray, rows: np.ndar
     return direction, code
 
 
-def subview(view: FaceView, rows: np.ndarray) -> FaceView:
-    """The rows `rows` of a whole-swarm view (rows are module indices)."""
-    return FaceView(rows=view.rows[rows], neighbour=view.neighbour[rows],
-                    blocked=view.blocked[rows], wall=view.wall[rows], linked=view.linked[rows],
-                    light_dir=view.light_dir[rows], light=view.light[rows],
-                    scan_rank=view.scan_rank[rows])
+def subview(view: FaceView, rows: np.ndarray, light_dir: np.ndarray, light: np.ndarray,
+            broadcast: np.ndarray) -> FaceView:
+    """The rows `rows` of a whole-swarm view (rows are module indices), with the light as
+    sensed (`light_dir`, `light`: every module's) and what the modules `broadcast`."""
+    return FaceView(occupied=view.occupied[rows], blocked=view.blocked[rows],
+                    wall=view.wall[rows], linked=view.linked[rows], light_dir=light_dir[rows],
+                    light=light[rows], _routing=view._routing.take(rows, broadcast))

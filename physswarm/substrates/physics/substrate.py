@@ -22,7 +22,6 @@ this because its cells re-touch at once, disks do not, and the group splits.
 
 from __future__ import annotations
 
-from dataclasses import replace
 from types import SimpleNamespace
 
 import numpy as np
@@ -117,9 +116,10 @@ class PhysicsSubstrate:
         return self.sensed
 
     def view(self, rows: np.ndarray):
-        """The current face view of modules `rows` (with the light as last sensed)."""
-        view = replace(self.sensed.view, light_dir=self.light_dir, light=self.light_code)
-        return subview(view, np.asarray(rows))
+        """The current face view of modules `rows` (with the light as last sensed); its channel
+        reads the modules' potentials."""
+        return subview(self.sensed.view, np.asarray(rows), self.light_dir, self.light_code,
+                       self.potential)
 
     # --- one control step ---------------------------------------------------------------------
 
@@ -221,7 +221,7 @@ class PhysicsSubstrate:
         draw = rng.random(self.n_modules)
         rows = np.flatnonzero(eligible)
         wants = np.full(self.n_modules, -1, dtype=np.int64)
-        wants[rows] = self.controller.moves(self.view(rows), self.channel, self.potential,
+        wants[rows] = self.controller.moves(self.view(rows), self.channel, self.potential[rows],
                                             noise[rows])
         decided = take_turns(np.argsort(draw, kind="stable"), starts, others, eligible,
                              wants >= 0)
