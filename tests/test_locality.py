@@ -1,6 +1,9 @@
-"""Locality: after k exchange rounds a module's potential depends only on modules within k faces."""
+"""Locality: after k exchange rounds a module's potential depends only on modules within k faces;
+and `physswarm.testing.assert_local`, the check a controller author runs, passes the bundled
+controllers and fails one that reads beyond its faces."""
 
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -8,7 +11,9 @@ from conftest import ScriptedRng, ScriptedUniform, lattice_view
 from physswarm.core.contract import PerfectChannel
 from physswarm.hardware.imperfect import HardwareParams, LossyChannel, sense
 from physswarm.controllers import turing
-from physswarm.controllers.turing import TuringParams
+from physswarm.controllers.baseline import LightBaseline
+from physswarm.controllers.turing import TuringController, TuringParams
+from physswarm.testing import assert_local
 from physswarm.core.geometry import HexGrid
 
 SIZE = 30
@@ -87,3 +92,62 @@ def test_a_module_within_k_faces_does_change_it():
     east_of_east = GRID.neighbours[GRID.neighbours[CENTRE, 0], 0]
     occupied[east_of_east] = False  # two faces away: its tokens arrive in round 2
     assert centre_potential(occupied, picks, 2) != before
+
+
+# --- the author's check: physswarm.testing.assert_local ------------------------------------
+
+
+@pytest.mark.parametrize("controller, params, reach", [
+    (TuringController, {"rounds": 3}, 3),
+    (TuringController, {"rounds": 2, **TuringController.PROGRAM_COMPAT}, 3),  # first reader
+    (LightBaseline, {}, 1),
+    ("baseline", {"move_probability": 0.8}, 1),
+])
+def test_the_bundled_controllers_are_local(controller, params, reach):
+    assert_local(controller, params=params, reach=reach)
+
+
+class UsesItsRowNumber(TuringController):
+    def moves(self, view, channel, own_potential, noise):
+        faces = super().moves(view, channel, own_potential, noise)
+        return np.where(np.arange(len(view)) % 2 == 0, faces, -1)
+
+
+class UsesTheNumberOfRows(TuringController):
+    def potentials(self, view, channel, rng):
+        return super().potentials(view, channel, rng) + 0.001 * len(view)
+
+
+class ReadsAnotherRowsPotential(TuringController):
+    def moves(self, view, channel, own_potential, noise):
+        return super().moves(view, channel, np.roll(own_potential, 1), noise)
+
+
+class ReadsTheRouting(TuringController):
+    def revives(self, view):
+        return view._routing.rows % 2 == 0
+
+
+class DrawsOneNumberForAll(TuringController):
+    def goes_dormant(self, own_potential, rng):
+        return own_potential < rng.random()
+
+
+@pytest.mark.parametrize("controller, problem", [
+    (UsesItsRowNumber, "moves is not local"),
+    (UsesTheNumberOfRows, "potentials is not local"),
+    (ReadsAnotherRowsPotential, "moves is not local"),
+    (ReadsTheRouting, "revives is not local"),
+    (DrawsOneNumberForAll, "goes_dormant draws rng.random of size None, not one row per module"),
+])
+def test_a_controller_that_reads_beyond_its_faces_fails_the_check(controller, problem):
+    with pytest.raises(AssertionError, match=problem) as info:
+        assert_local(controller, params={"rounds": 3}, reach=3)
+    assert controller.__qualname__ in str(info.value)
+
+
+def test_a_potential_that_reaches_further_than_told_fails_the_check():
+    """Three exchange rounds carry tokens three faces: checked as if they reached one, the
+    potential changes with modules two and three faces away."""
+    with pytest.raises(AssertionError, match="potentials is not local .+modules more than 1 face"):
+        assert_local(TuringController, params={"rounds": 3}, reach=1)
