@@ -511,19 +511,16 @@ class TuringController:
 
     def __init__(self, params: dict):
         self.params = TuringParams.from_world(params)
+        # The potential of a module outside the exchange: its P of no tokens (-0 by the
+        # program's arithmetic, whose force divides by it).
+        self.idle_potential = float(potential(np.zeros((1, self.params.X)), self.params.w,
+                                              self.params.force_division == "program")[0])
 
     def potentials(self, view: FaceView, channel: MessageChannel, rng: np.random.Generator
                    ) -> np.ndarray:
         """Step 3: each module's potential, one per row."""
         counts = exchange_tokens(view, channel, self.params, rng)
         return potential(counts, self.params.w, self.params.force_division == "program")
-
-    @property
-    def idle_potential(self) -> float:
-        """The potential of a module outside the exchange: its P of no tokens (-0 by the
-        program's arithmetic, whose force divides by it)."""
-        return float(potential(np.zeros((1, self.params.X)), self.params.w,
-                               self.params.force_division == "program")[0])
 
     revives = staticmethod(revives)
     dormant_steps = staticmethod(dormant_steps)

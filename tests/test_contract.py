@@ -222,8 +222,8 @@ def test_a_view_is_read_only_and_names_no_module():
         if array is not None:
             with pytest.raises(ValueError, match="read-only"):
                 array[...] = 0
-    with pytest.raises(ValueError, match="read-only"):
-        view._routing.neighbour[...] = 0
+    with pytest.raises(ValueError, match="read-only"):  # the substrate's potentials
+        view._routing.broadcast[...] = 0
 
 
 def test_the_baseline_controller_moves_towards_the_light_under_the_guard():

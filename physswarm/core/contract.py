@@ -68,15 +68,27 @@ class Rounds:
         size = max(int(senders.max(initial=-1)), int(routing.rows.max(initial=-1))) + 2
         local = np.full(size, n)  # row of each module, n for none (the last entry: sender -1)
         local[routing.rows] = np.arange(n)
-        self._sources = local[senders]
-        self._arrives = self._sources < n
+        read = local[senders.T]  # by round, contiguous: the row each row reads, n for none
         if first_reader_only:
-            self._arrives &= first_readers(self._sources, routing.scan_rank)
+            read = np.where(first_readers(read.T, routing.scan_rank).T, read, n)
+        self._read, self._arrived = read, read < n
+        # what is held and a last row, the fill, gathered from in one take (built for the
+        # held arrays' shape and dtype and the fill in `_kind`)
+        self._padded: np.ndarray | None = None
+        self._kind: tuple = ()
 
     def round(self, t: int, held: np.ndarray, fill=0) -> tuple[np.ndarray, np.ndarray]:
-        arrived = self._arrives[:, t]
-        mask = arrived.reshape(arrived.shape + (1,) * (held.ndim - 1))
-        return np.where(mask, held[np.minimum(self._sources[:, t], len(held) - 1)], fill), arrived
+        kind = (held.shape, held.dtype, fill)
+        if kind != self._kind:
+            n = self._read.shape[1]
+            if held.ndim == 0 or len(held) != n:
+                raise ValueError(f"an exchange round was handed {held.shape} held values for "
+                                 f"a view of {n} rows (one row each)")
+            self._kind = kind
+            self._padded = np.empty((n + 1,) + held.shape[1:], np.result_type(held.dtype, fill))
+            self._padded[n] = fill
+        self._padded[:-1] = held
+        return self._padded.take(self._read[t], axis=0), self._arrived[t]
 
 
 def first_readers(sources: np.ndarray, scan_rank: np.ndarray) -> np.ndarray:
@@ -95,7 +107,7 @@ def first_readers(sources: np.ndarray, scan_rank: np.ndarray) -> np.ndarray:
 
 def routed_senders(view: FaceView, faces: np.ndarray) -> np.ndarray:
     """(n, reads) the module on face ``faces[i, t]`` of row i (-1: none), by the routing."""
-    return np.take_along_axis(view._routing.neighbour, faces, axis=1)
+    return view._routing.neighbour[np.arange(len(view))[:, None], faces]
 
 
 class PerfectChannel:

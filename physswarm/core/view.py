@@ -34,26 +34,24 @@ LIGHT_SHADOWED = 1  # in another module's shadow (reached by diffraction / refle
 LIGHT_LIT = 2
 
 
-def read_only(array: np.ndarray | None) -> np.ndarray | None:
-    """A read-only view of `array` (the array itself is left writeable for its owner)."""
-    if array is None:
-        return None
-    frozen = np.asarray(array).view()
-    frozen.flags.writeable = False
-    return frozen
-
-
-def _freeze(obj) -> None:
-    """Make every array field of the frozen dataclass `obj` a read-only view."""
-    for f in fields(obj):
-        value = getattr(obj, f.name)
-        if isinstance(value, np.ndarray):
-            object.__setattr__(obj, f.name, read_only(value))
+def _freeze(obj, names: tuple[str, ...]) -> None:
+    """Make the array fields `names` of the frozen dataclass `obj` read-only views (the arrays
+    themselves stay writeable for their owner). Set in its ``__dict__``: the frozen
+    ``__setattr__`` refuses, and a view is built often."""
+    fields_of = obj.__dict__
+    for name in names:
+        value = fields_of[name]
+        if value is not None:
+            value = np.asarray(value).view()
+            value.setflags(write=False)
+            fields_of[name] = value
 
 
 @dataclass(frozen=True)
 class Routing:
-    """The substrate's side of a view: who the rows and the faces' neighbours are.
+    """The substrate's side of a view: who the rows and the faces' neighbours are. Built
+    afresh with each view, it is private to the substrate, the channel and the hardware; only
+    `broadcast`, the substrate's own array, is made read-only here.
 
     rows:      (n,) the module of each row.
     neighbour: (n, 6) the module whose messages arrive on each face (the active module there,
@@ -70,7 +68,7 @@ class Routing:
     broadcast: np.ndarray | None = None
 
     def __post_init__(self) -> None:
-        _freeze(self)
+        _freeze(self, ("broadcast",))
 
     def take(self, rows: np.ndarray, broadcast: np.ndarray | None = None) -> "Routing":
         """The routing of the rows `rows` (positions in this one), with `broadcast`."""
@@ -106,7 +104,7 @@ class FaceView:
     _routing: Routing | None = field(default=None, repr=False, compare=False)
 
     def __post_init__(self) -> None:
-        _freeze(self)
+        _freeze(self, FACE_FIELDS)
 
     @property
     def empty(self) -> np.ndarray:
@@ -117,9 +115,15 @@ class FaceView:
         return int(self.occupied.shape[0])
 
 
+#: The face fields of a view (its arrays), all but the routing.
+FACE_FIELDS = tuple(f.name for f in fields(FaceView) if f.name != "_routing")
+
+
 def routed_view(rows: np.ndarray, neighbour: np.ndarray, scan_rank: np.ndarray,
                 broadcast: np.ndarray | None = None, **faces) -> FaceView:
     """How a substrate builds a view: `faces` are its face fields; a face is occupied where
-    `neighbour` names a module (-1: none), and the routing goes with it."""
-    return FaceView(occupied=neighbour >= 0, **faces,
-                    _routing=Routing(rows, neighbour, scan_rank, broadcast))
+    `neighbour` names a module (-1: none; `occupied` may be given, if it is already at
+    hand), and the routing goes with it."""
+    if "occupied" not in faces:
+        faces["occupied"] = neighbour >= 0
+    return FaceView(**faces, _routing=Routing(rows, neighbour, scan_rank, broadcast))

@@ -240,6 +240,7 @@ class LatticeSubstrate:
             rows, np.where(active_there, there, -1),
             self._sweep_rank()[self.cell[rows]] if self.program_sweep else self.cell[rows],
             self.potential if broadcast is None else broadcast,
+            occupied=active_there,
             blocked=wall | ((there >= 0) & ~active_there),
             wall=wall,
             linked=active_there & active_there[:, NEXT_FACE],
