@@ -66,9 +66,7 @@ def test_it_writes_the_controller_its_tests_and_its_baseline(written):
     assert baseline["record_command"] in (folder / "test_my_rule.py").read_text()
     source = (folder / "my_rule.py").read_text()
     assert "class MyRule(TuringController):" in source and "What a controller may read" in source
-    test_source = (folder / "test_my_rule.py").read_text().splitlines()
-    # the one line where the locality check will go
-    assert sum("LOCALITY CHECK" in line for line in test_source) == 1
+    assert "assert_local(MyRule" in (folder / "test_my_rule.py").read_text()
     assert "ctl/my_rule.py (controller my_rule:MyRule" in printed
 
 
