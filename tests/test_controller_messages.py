@@ -23,8 +23,8 @@ class FloatFaces(TuringController):
         self.step += 1  # once a control step
         return super().draw_move_noise(rng, n)
 
-    def moves(self, view, channel, potential_of, noise):
-        faces = super().moves(view, channel, potential_of, noise)
+    def moves(self, view, channel, own_potential, noise):
+        faces = super().moves(view, channel, own_potential, noise)
         return np.where(faces >= 0, faces, -1.0) if self.step >= 3 else faces
 
 

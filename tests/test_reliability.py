@@ -356,12 +356,12 @@ class Stuck(TuringController):
         Stuck.steps += 1  # once a control step
         return super().draw_move_noise(rng, n)
 
-    def moves(self, view, channel, potential_of, noise):
+    def moves(self, view, channel, own_potential, noise):
         if Stuck.steps > 2:
             Path("stuck").touch()
             while True:
                 pass
-        return super().moves(view, channel, potential_of, noise)
+        return super().moves(view, channel, own_potential, noise)
 """
 
 

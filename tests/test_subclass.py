@@ -28,7 +28,7 @@ class Frozen(TuringController):
         super().__init__(params)
         self.calls = 0
 
-    def moves(self, view, channel, potential_of, noise):
+    def moves(self, view, channel, own_potential, noise):
         self.calls += 1
         return np.full(len(view), -1)
 
