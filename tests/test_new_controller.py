@@ -90,13 +90,13 @@ def test_its_pytest_file_passes_as_written_and_fails_when_the_controller_gets_wo
     folder = root / "ctl"
     passed = _run(folder, "pytest", "-q", "-p", "no:cacheprovider", "test_my_rule.py")
     assert passed.returncode == 0, passed.stdout + passed.stderr
-    assert "2 passed" in passed.stdout
+    assert "3 passed" in passed.stdout  # its regression check, its rule, its locality
     # a module with two neighbours or more stays: the group hardly moves, never to the light
     source = folder / "my_rule.py"
     source.write_text(source.read_text().replace("Key(int, 4,", "Key(int, 1,"))
     failed = _run(folder, "pytest", "-q", "-p", "no:cacheprovider", "test_my_rule.py")
     assert failed.returncode == 1, failed.stdout + failed.stderr
-    assert "1 failed, 1 passed" in failed.stdout
+    assert "1 failed, 2 passed" in failed.stdout
     assert "steps_to_light" in failed.stdout and "regressed" in failed.stdout
     # its own baseline: the advice is to record it again, from its folder
     assert "record the baseline again:" in failed.stdout
