@@ -89,8 +89,9 @@ def overrides(args, with_steps: bool = False) -> list[str]:
         if options.get(key) is not None:
             raise UsageError(f"--set {key}=... and --{key} both set world key '{key}': give "
                              f"one of them")
-    chosen = [] if options["controller"] is None else [
-        f"controller={worlds.toml_value(options['controller'])}"]
+    # compare's --controller names several controllers: none of them is the world's key
+    chosen = [f"controller={worlds.toml_value(options['controller'])}"] if isinstance(
+        options["controller"], str) else []
     steps = [f"steps={args.steps}"] if with_steps and args.steps is not None else []
     return [*args.overrides, *chosen, *steps]
 

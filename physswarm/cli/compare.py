@@ -5,7 +5,7 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from physswarm.cli.common import add_executor_options, executor, out_folder, whole
+from physswarm.cli.common import add_executor_options, executor, out_folder, overrides, whole
 from physswarm.core import registry
 from physswarm.runner.run import DEFAULT_SUBSTRATE
 
@@ -47,7 +47,7 @@ def cmd_compare(args) -> int:
     out_folder(args.out)
     store, runner = executor(args)
     result = compare.compare(args.world, args.controller, substrates, seeds, steps=args.steps,
-                             overrides=args.overrides, store=store, executor=runner)
+                             overrides=overrides(args), store=store, executor=runner)
     args.out.mkdir(parents=True, exist_ok=True)
     write_atomic(args.out / "compare.csv", compare.csv_text(result))
     page = comparison_page(result, " ".join(["physswarm", *sys.argv[1:]]), args.out)
