@@ -59,7 +59,7 @@ class RunKey:
     @classmethod
     def of(cls, world: World, substrate: str, seed: int, steps: int | None = None,
            stop_at_light: bool | None = None, program: Path | str | None = None) -> "RunKey":
-        params = dict(world.params)
+        params = registry.run_params(world.params, substrate)
         if steps is not None:
             params["steps"] = steps
         if stop_at_light is not None:

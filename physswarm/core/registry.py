@@ -281,3 +281,15 @@ def known_substrates() -> tuple[str, ...]:
 def simulated_substrates() -> tuple[str, ...]:
     """The known substrates that physswarm steps itself (those with `Backend.build`)."""
     return tuple(name for name in known_substrates() if substrate(name).build is not None)
+
+
+def run_params(params: dict, substrate_name: str) -> dict:
+    """`params` without the keys that only other bundled substrates read: what a run on a
+    bundled substrate is a function of, and so what its key and summary hold (a change of
+    another substrate's defaults leaves its runs in the store). A substrate from outside the
+    package may read any key, so its runs keep them all."""
+    if substrate_name not in BUNDLED_SUBSTRATES:
+        return dict(params)
+    foreign = {key for name in BUNDLED_SUBSTRATES if name != substrate_name
+               for key in substrate(name).keys}
+    return {key: value for key, value in params.items() if key not in foreign}

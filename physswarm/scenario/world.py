@@ -48,8 +48,9 @@ WORLD_KEYS: dict[str, Key] = {
                  "lattice columns (the physics arena is as wide)"),
     "height": Key(int, 100, "even integer 10..1000", lambda v: 10 <= v <= 1000 and v % 2 == 0,
                   "lattice rows (the physics arena is height*sqrt(3)/2 tall)"),
-    "R": Key((int, float), 5.0, "0 <= R <= 40", lambda v: 0 <= v <= 40,
-             "radius of the initial active disk (R = 2..8 gives 17..235 modules)"),
+    "R": Key((int, float), 5.0, "0 <= R <= 500", lambda v: 0 <= v <= 500,
+             "radius of the initial active disk (R = 2..8 gives 17..235 modules, 52.5 about "
+             "10,000; cells beyond the lattice stay empty)"),
     "start": Key(list, [80, 50], "[x, y] cell inside the lattice (1-based)", any_value,
                  "centre cell of the initial disk"),
     "q": Key((int, float), 0.0, "0 <= q < 1", lambda v: 0 <= v < 1,
@@ -98,11 +99,12 @@ def program_behaviours(controller: str) -> dict:
 
 def refused_keys(world: "World", substrate: str) -> list[str]:
     """The keys `world` sets away from their defaults that only another substrate reads: a
-    world that sets one cannot run on `substrate`."""
+    world that sets one cannot run on `substrate`. A world rebuilt from a run's key holds
+    only the keys its substrate reads (`registry.run_params`): the others are at default."""
     keys = simulator_keys()
     return [key for name in registry.known_substrates() if name != substrate
             for key in registry.substrate(name).exclusive
-            if world.params[key] != keys[key].default]
+            if world.params.get(key, keys[key].default) != keys[key].default]
 
 
 def schema(controller: str = registry.DEFAULT_CONTROLLER) -> dict[str, Key]:

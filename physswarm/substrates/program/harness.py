@@ -24,6 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from physswarm.scenario import world as worlds
+from physswarm.core import registry
 from physswarm.core.metrics import compact_mean_distance
 from physswarm.scenario.world import World
 
@@ -146,7 +147,8 @@ def execute(key) -> tuple[str, str, bool, float, None]:
                                           and step >= report["steps_to_light"]),
                      "centroid_x": x})
     summary = {"world": key.world, "substrate": key.substrate, "seed": key.seed,
-               "params": world.params, "modules_initial": report["active_initial"],
+               "params": registry.run_params(world.params, key.substrate),
+               "modules_initial": report["active_initial"],
                **{k: report[k] for k in ("steps_run", "active_final", "dormant_final",
                                           "steps_to_light", "program_goal_step",
                                           "shape_index_mean")},
