@@ -48,19 +48,6 @@ class Drive:
     thrust: float
     contact: float
 
-    def towards(self, target: np.ndarray, position: np.ndarray, velocity: np.ndarray
-                ) -> np.ndarray:
-        """Thrust (m, 2) of modules at `position` moving at `velocity` to stop at `target`."""
-        return _towards(target, position, velocity, self.thrust, BRAKE_RANGE * self.contact)
-
-
-@numba.njit(cache=True)
-def _towards(target, position, velocity, thrust, reach):
-    force = np.empty_like(target)
-    for k in range(target.shape[0]):
-        force[k] = _thrust(target[k], position[k], velocity[k], True, thrust, reach)
-    return force
-
 
 @numba.njit(cache=True)
 def _thrust(target, position, velocity, final, thrust, reach):
@@ -117,41 +104,53 @@ class Moves:
         as abandoned: their round ends before they arrive."""
         self.abandoned += int(np.count_nonzero(self.moving[modules] & ~self.returning[modules]))
 
-    def advance(self, positions: np.ndarray, velocities: np.ndarray
-                ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """One substep of the moves in progress: (arrived, movers, thrust (m, 2)).
+    def advance(self, positions: np.ndarray, velocities: np.ndarray, walkers: np.ndarray,
+                walk_pivot: np.ndarray, walk_target: np.ndarray, force: np.ndarray
+                ) -> tuple[np.ndarray, bool]:
+        """One substep of the moves in progress and of the dormant walk: (arrived, thrusting).
 
         `arrived` are the movers in their slot (or back home) and at rest: the caller ends
-        their moves. The others advance their clocks (turning back, counted as abandoned, on
-        timing out) and get this substep's thrust.
+        their moves. The other movers advance their clocks (turning back, counted as abandoned,
+        on timing out) and, with the `walkers` (heading for `walk_target`, relative to their
+        `walk_pivot` where it is not -1), get this substep's thrust, written into `force`
+        (n, 2; zero elsewhere). `thrusting` says whether any thrust was given.
         """
-        movers = np.flatnonzero(self.moving)
-        if movers.size == 0:
-            return movers, movers, np.zeros((0, 2))
-        there, thrust, completed, abandoned = _advance(
-            movers, self.anchor, self.flank, self.between, self.goal, self.home, self.returning, self.elapsed,
-            positions, velocities, self.drive.thrust, self.drive.contact, self.timeout)
+        there, completed, abandoned, thrusting = _advance(
+            self.moving, self.anchor, self.flank, self.between, self.goal, self.home,
+            self.returning, self.elapsed, positions, velocities, walkers, walk_pivot,
+            walk_target, force, self.drive.thrust, self.drive.contact, self.timeout)
         self.completed += completed
         self.abandoned += abandoned
-        return movers[there], movers[~there], thrust[~there]
+        return there, thrusting
 
 
 @numba.njit(cache=True)
-def _advance(movers, anchor, flank, between, goal, home, returning, elapsed, positions, velocities,
-             thrust, contact, timeout):
-    """`Moves.advance` for every mover, updating `returning` and `elapsed` in place.
+def _advance(moving, anchor, flank, between, goal, home, returning, elapsed, positions,
+             velocities, walkers, walk_pivot, walk_target, force, thrust, contact, timeout):
+    """`Moves.advance`, in one compiled pass over the modules (a substep's control costs one
+    call): updates `returning`, `elapsed` and `force` in place.
 
     An arc move aims at a waypoint at most ARC_LEAD ahead on the circle round its pivot; a
     flanked move or a return drives straight at its goal (the squeeze goes through the
     flankers' gap). The slot is held where it was, relative to the anchor (or the midpoint of
-    anchor and flank), when the move began.
+    anchor and flank), when the move began. A walker drives to its target and stops there.
     """
-    m = movers.size
-    there = np.zeros(m, dtype=np.bool_)
-    force = np.zeros((m, 2))
+    force[:] = 0.0
+    reach = BRAKE_RANGE * contact
+    thrusting = False
+    for k in range(walkers.size):
+        i = walkers[k]
+        target = walk_target[i].copy()
+        if walk_pivot[i] >= 0:
+            target += positions[walk_pivot[i]]
+        force[i] = _thrust(target, positions[i], velocities[i], True, thrust, reach)
+        thrusting = True
+    arrived = 0
+    there = np.zeros(moving.size, dtype=np.bool_)
     completed = abandoned = 0
-    for k in range(m):
-        i = movers[k]
+    for i in range(moving.size):
+        if not moving[i]:
+            continue
         held = positions[anchor[i]]
         if between[i]:
             held = 0.5 * (held + positions[flank[i]])
@@ -162,7 +161,8 @@ def _advance(movers, anchor, flank, between, goal, home, returning, elapsed, pos
         off = positions[i] - target
         speed = np.sqrt(velocities[i, 0] ** 2 + velocities[i, 1] ** 2)
         if np.sqrt(off[0] ** 2 + off[1] ** 2) < ARRIVAL * contact and speed < SETTLED * thrust:
-            there[k] = True
+            there[i] = True
+            arrived += 1
             completed += not returning[i]
             continue
         elapsed[i] += 1
@@ -179,6 +179,7 @@ def _advance(movers, anchor, flank, between, goal, home, returning, elapsed, pos
                 lead = ARC_LEAD if lead > 0 else -ARC_LEAD
                 final = False
                 waypoint = held + contact * np.array([np.cos(now + lead), np.sin(now + lead)])
-        force[k] = _thrust(waypoint, positions[i], velocities[i], final, thrust,
-                           BRAKE_RANGE * contact)
-    return there, force, completed, abandoned
+        force[i] = _thrust(waypoint, positions[i], velocities[i], final, thrust, reach)
+        thrusting = True
+    return np.flatnonzero(there) if arrived else np.zeros(0, dtype=np.int64), completed, \
+        abandoned, thrusting

@@ -90,6 +90,7 @@ class PhysicsSubstrate:
         # that a free module it nudges on the way does not leave it out of touch
         self.walk_target = np.full((n, 2), np.nan)
         self.walk_pivot = np.full(n, -1, dtype=np.int64)  # -1: a step into the open
+        self._force = np.zeros((n, 2))  # a substep's thrust, rewritten by every substep
         self.moved = 0  # moves started this step
         self._completed_before = 0  # moves completed before this step
         self.settle = settle_substeps(world.params)  # substeps without thrust ending a step
@@ -251,16 +252,14 @@ class PhysicsSubstrate:
 
     def _substep(self, walkers: np.ndarray) -> None:
         pos, vel = self.bodies.motion()
-        arrived, movers, thrust = self.moves.advance(pos, vel)
+        arrived, thrusting = self.moves.advance(pos, vel, walkers, self.walk_pivot,
+                                                self.walk_target, self._force)
         self._settle(arrived, pos)
-        force = np.zeros_like(pos)
-        force[movers] = thrust
-        if walkers.size:
-            pivot = self.walk_pivot[walkers]
-            goal = self.walk_target[walkers] + np.where(pivot[:, None] >= 0, pos[pivot], 0.0)
-            force[walkers] = self.moves.drive.towards(goal, pos[walkers], vel[walkers])
+        # Pymunk clears every force after a substep, so with no motor running (the settling
+        # substeps, a still group) there is nothing to write
+        if thrusting:
+            self.bodies.set_forces(self.hardware.actuate(self._force))
         self.bonds.break_overloaded(pos)
-        self.bodies.set_forces(self.hardware.actuate(force))
         self.space.step(self.params.dt)
 
     def _settle(self, modules: np.ndarray, pos: np.ndarray) -> None:
