@@ -1,0 +1,185 @@
+"""Benchmark of the physics substrate: milliseconds per control step, and against another checkout.
+
+Two kinds of case. A *world* case is a bundled world as a user runs it (``light``,
+``wall_gap5``, ``growth``, ``reticulate``, ``large``): after a few warm-up steps, the time per
+control step over the next ones, and Pymunk's own stepping within it. A *cluster* case is a hex
+cluster of N active disks in an open arena with no light and r = 3 (modules keep moving): the
+same, plus the overhead (everything that is not Pymunk's stepping) split by concern in a second,
+identical run with timers (the same seed: the same trajectory), and bare Pymunk stepping of the
+same bodies, bonds and substeps with no control, interleaved with the control steps.
+
+With ``--against PYTHON`` every case also runs under that interpreter (another checkout's venv,
+such as the code before a change), in turns with this one, in a fresh process each, and the
+table gives both and their ratio. Not a test: a script.
+
+    python -m physswarm.substrates.physics.benchmark [--worlds light growth] [--sizes 100 1000]
+        [--repeats 3] [--against ../old/.venv/bin/python]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import subprocess
+import sys
+import tempfile
+import time
+from collections import defaultdict
+
+import numpy as np
+
+#: World cases: (world, overrides, warm-up steps, timed steps).
+WORLDS = {
+    "light": ("light", (), 20, 60),
+    "wall_gap5": ("wall_gap5", (), 20, 60),
+    "growth": ("growth", (), 5, 15),
+    "reticulate": ("reticulate", (), 3, 8),
+    "large": ("large", (), 1, 3),
+}
+#: Timed control steps of a cluster of N.
+CLUSTER_STEPS = {100: 100, 1000: 20, 3000: 8, 10000: 3}
+#: Overhead buckets of the split: substrate methods whose time goes to each.
+BUCKETS = {"view": ("sense_bodies", "sense_light"), "joints": ("add", "release",
+                                                            "break_overloaded")}
+CONTROLLER_CALLS = ("potentials", "moves", "dormant_steps", "revives", "goes_dormant")
+
+
+def _timed(owner, name: str, clock: dict, bucket: str) -> None:
+    """Wrap owner.name so that its time is added to clock[bucket]."""
+    inner = getattr(owner, name)
+
+    def wrapper(*args, **kwargs):
+        start = time.perf_counter()
+        try:
+            return inner(*args, **kwargs)
+        finally:
+            clock[bucket] += time.perf_counter() - start
+
+    setattr(owner, name, wrapper)
+
+
+def _substrate(world, layout=None):
+    from physswarm.controllers.turing import TuringController
+    from physswarm.substrates.physics.substrate import PhysicsSubstrate
+    rng = np.random.default_rng(0)
+    return PhysicsSubstrate(world, TuringController(world.params), rng, layout=layout), rng
+
+
+def _time_steps(sub, rng, warm: int, steps: int, clock: dict, bare: bool) -> dict:
+    """Warm up, then time `steps` control steps (and bare stepping between them if `bare`)."""
+    bare_step = sub.space.step
+    _timed(sub.space, "step", clock, "pymunk")
+    for _ in range(warm):
+        sub.step(rng)
+    clock.clear()
+    total = bare_total = 0.0
+    for _ in range(steps):
+        start = time.perf_counter()
+        sub.step(rng)
+        total += time.perf_counter() - start
+        if bare:  # between the control steps, so that both see the same machine load
+            start = time.perf_counter()
+            for _ in range(sub.params.substeps):
+                bare_step(sub.params.dt)
+            bare_total += time.perf_counter() - start
+    result = {k: 1e3 * v / steps for k, v in clock.items()}
+    result.update(total=1e3 * total / steps, modules=int(sub.n_modules),
+                  active=int(sub.active.sum()))
+    if bare:
+        result["bare"] = 1e3 * bare_total / steps
+    return result
+
+
+def world_case(name: str) -> dict:
+    """ms per control step (total, pymunk) of a bundled world."""
+    from physswarm.scenario import world as worlds
+    world_name, overrides, warm, steps = WORLDS[name]
+    sub, rng = _substrate(worlds.load(world_name, list(overrides)))
+    return _time_steps(sub, rng, warm, steps, defaultdict(float), bare=False)
+
+
+def cluster_case(n: int) -> dict:
+    """ms per control step of a hex cluster of n, with the overhead split and bare stepping."""
+    from physswarm.core.metrics import compact_cells
+    from physswarm.scenario import world as worlds
+    world = worlds.load("aggregate", ["width=300", "height=300", "r=3"])
+    centre = np.array([150.0, 130.0 - 130.0 % (np.sqrt(3) / 2)])
+    layout = (compact_cells(n) + centre, np.ones(n, bool))
+    steps = CLUSTER_STEPS.get(n, max(2, 20000 // n))
+    sub, rng = _substrate(world, layout)
+    plain = _time_steps(sub, rng, 1, steps, defaultdict(float), bare=True)
+    sub, rng = _substrate(world, layout)
+    clock = defaultdict(float)
+    for bucket, names in BUCKETS.items():
+        for name in names:
+            _timed(sub if bucket == "view" else sub.bonds, name, clock, bucket)
+    for name in CONTROLLER_CALLS:
+        _timed(sub.controller, name, clock, "controller")
+    split = _time_steps(sub, rng, 1, steps, clock, bare=False)
+    parts = {k: split.get(k, 0.0) for k in ("view", "controller", "joints")}
+    parts["other"] = split["total"] - split["pymunk"] - sum(parts.values())
+    return {**plain, **parts}
+
+
+def measure(case: str) -> dict:
+    """One case, by its name: a world's name or a cluster size."""
+    return cluster_case(int(case)) if case.isdigit() else world_case(case)
+
+
+def _in(python: str, case: str) -> dict:
+    """`case` measured in a fresh process of `python`, run from a scratch folder so that the
+    checkout the interpreter has installed is the one imported."""
+    with tempfile.TemporaryDirectory() as scratch:
+        done = subprocess.run([python, "-c", CHILD, __file__, case], cwd=scratch,
+                              capture_output=True, text=True)
+    if done.returncode:
+        raise SystemExit(f"{python}, case {case}: {done.stderr.strip().splitlines()[-1]}")
+    return json.loads(done.stdout.strip().splitlines()[-1])
+
+
+#: What a measuring process runs: this file's `measure` (imported by path, so that an older
+#: checkout without this module is measured by the same code).
+CHILD = ("import json, runpy, sys; "
+         "m = runpy.run_path(sys.argv[1]); print(json.dumps(m['measure'](sys.argv[2])))")
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--worlds", nargs="*", default=["light", "wall_gap5", "growth",
+                                                        "reticulate"], choices=list(WORLDS))
+    parser.add_argument("--sizes", type=int, nargs="*", default=[100, 1000, 3000, 10000])
+    parser.add_argument("--repeats", type=int, default=3, help="fresh processes per case and "
+                        "interpreter; the fastest is kept (default 3)")
+    parser.add_argument("--against", metavar="PYTHON",
+                        help="another interpreter (a venv of another checkout) to compare with")
+    args = parser.parse_args()
+    print(f"{'case':>10} {'modules':>7} {'total':>8} {'pymunk':>8} {'overhead':>8} {'view':>6} "
+          f"{'ctrl':>6} {'joints':>6} {'other':>6} {'bare':>8}"
+          + (f"  {'before':>8} {'ratio':>6}" if args.against else "") + "  (ms per control step)")
+    for case in args.worlds + [str(n) for n in args.sizes]:
+        new = old = None
+        for _ in range(args.repeats):  # in turns, so that both see the same machine
+            if args.against:
+                old = _keep(old, _in(args.against, case))
+            new = _keep(new, _in(sys.executable, case))
+        print(_row(case, new, old), flush=True)
+
+
+def _keep(best: dict | None, run: dict) -> dict:
+    return run if best is None or run["total"] < best["total"] else best
+
+
+def _row(case: str, new: dict, old: dict | None) -> str:
+    overhead = 100 * (new["total"] - new["pymunk"]) / new["pymunk"]
+    parts = " ".join(f"{new[k]:6.2f}" if k in new else f"{'':6}"
+                     for k in ("view", "controller", "joints", "other"))
+    bare = f"{new['bare']:8.2f}" if "bare" in new else f"{'':8}"
+    row = (f"{case:>10} {new['modules']:7d} {new['total']:8.2f} {new['pymunk']:8.2f} "
+           f"{overhead:7.0f}% {parts} {bare}")
+    if old is not None:
+        row += f"  {old['total']:8.2f} {old['total'] / new['total']:6.2f}"
+    return row
+
+
+if __name__ == "__main__":
+    main()
