@@ -7,7 +7,8 @@ import pytest
 from physswarm.core import registry
 from physswarm.scenario import world as worlds
 
-BUNDLED = ["aggregate", "light", "wall_gap5", "wall_gap3", "growth", "replication", "reticulate"]
+BUNDLED = ["aggregate", "light", "wall_gap5", "wall_gap3", "growth", "replication", "reticulate",
+           "large"]
 
 
 @pytest.mark.parametrize("name", BUNDLED)
