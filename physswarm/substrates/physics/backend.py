@@ -30,8 +30,10 @@ KEYS: dict[str, Key] = {
                         "substeps a move may take to arrive; then it drives back until the round ends"),
     # with one solver pass a bonded pair in contact (two constraints on one line) was found
     # overlapping beyond the invariants' 5% at the end of a step (2 of 12 seeds of a small
-    # cluster, none with 2 passes or more): found by tests/test_properties.py
-    "solver_iterations": Key(int, 20, "integer 2..200", lambda v: 2 <= v <= 200,
+    # cluster, none with 2 passes or more): found by tests/test_properties.py. The results
+    # need no more than a few (the README's performance section measures 3 to 20), and each
+    # pass costs a share of Pymunk's step, so the default is twice the least that holds
+    "solver_iterations": Key(int, 4, "integer 2..200", lambda v: 2 <= v <= 200,
                              "Pymunk solver iterations per substep"),
     "bond_stiffness": Key((int, float), 200.0,
                           "0 < value <= 10000, 6 value dt^2 < 2 (1 + exp(-damping dt))",
