@@ -43,6 +43,8 @@ _CLAIM_FIELDS = {
     "quick": specfile.flag(),
     "panel": specfile.Field((int,), "a step the runs reach", check=lambda v: v >= 0),
 }
+#: The tables of a claims file and their keys (the reference lists them from here).
+SCHEMA = {"[defaults]": _DEFAULT_FIELDS, "[[claim]]": _CLAIM_FIELDS}
 #: The keys only some relations read: given to another, a claim means something it does not.
 _READ_BY = {"than": ("above", "below", "rate_above"), "margin": ("equivalent",),
             "along": ("increasing", "decreasing")}

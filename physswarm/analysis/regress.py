@@ -228,6 +228,8 @@ _BASELINE_FIELDS = {
                                   "a list of scenario tables", required=True, empty=False),
 }
 
+#: The tables of a baseline file and their keys (the reference lists them from here).
+SCHEMA = {"the file": _BASELINE_FIELDS}
 
 def read_baseline(path: Path | str) -> dict:
     """The baseline at `path`, checked against its schema and its own suite before anything

@@ -48,6 +48,8 @@ _SCENARIO_FIELDS = {
                                 "a list of tables { metric, worse, tolerance }",
                                 required=True, empty=False, named_by="metric"),
 }
+#: The tables of a suite file and their keys (the reference lists them from here).
+SCHEMA = {"[defaults]": _DEFAULT_FIELDS, "[[scenario]]": _SCENARIO_FIELDS}
 
 
 class SuiteError(ValueError):

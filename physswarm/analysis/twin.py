@@ -42,6 +42,8 @@ _DEFAULT_FIELDS = {
 }
 _ROW_FIELDS = {"name": specfile.name(), "world": specfile.string(required=True),
                "set": specfile.world_keys()}
+#: The tables of a rows file and their keys (the reference lists them from here).
+SCHEMA = {"[defaults]": _DEFAULT_FIELDS, "[[row]]": _ROW_FIELDS}
 #: The lattice side of every row: the program's behaviours, all on.
 TWIN = ('compat="program"',)
 

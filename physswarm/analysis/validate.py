@@ -132,6 +132,8 @@ _BATTERY_FIELDS = {
     "seconds": specfile.number(0, required=True),
 }
 
+#: The keys of a store's battery.json (the reference lists them from here).
+SCHEMA = {"the file": _BATTERY_FIELDS}
 
 def recorded_battery(store: Store) -> tuple[Battery, dict]:
     """The battery last run into `store`, and its record (command, time taken), checked

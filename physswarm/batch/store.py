@@ -34,6 +34,26 @@ from physswarm.scenario.world import World
 DEFAULT_STORE = Path("runs") / "store"
 #: The files every stored run has; media files (a video, snapshots) may come beside them.
 RUN_FILES = ("key.json", "summary.json", "metrics.csv", "timing.json")
+#: What a store's folder holds, path by path (the reference's store page lists it from here).
+LAYOUT = (
+    ("runs/", "the finished runs, a folder each"),
+    ("runs/DIGEST/", "one finished run, named by the first 24 hex digits of the SHA-256 of its "
+                     "key (`RunKey.digest`); never replaced once there"),
+    ("runs/DIGEST/key.json", "the run's key: `world`, `params` (every world key resolved, with "
+                             "the steps and stop rule the run uses), `substrate`, `seed`, `code` "
+                             "(the hash of the code it executes), and `program` (the published "
+                             "program's path, for its runs only; not part of the digest)"),
+    ("runs/DIGEST/summary.json", "the run's summary, as `physswarm run` writes it"),
+    ("runs/DIGEST/metrics.csv", "its metrics, one row per step up to the summary's `steps_run`"),
+    ("runs/DIGEST/timing.json", "`{\"seconds\": S}`: the time the run took (the report's costs)"),
+    ("runs/DIGEST/video.mp4", "the run's video, when a battery filmed it for its report: "
+                              "added beside a stored run without changing it"),
+    ("tmp/", "runs being written: each is renamed into `runs/` whole, so no reader sees half a run"),
+    ("corrupt/DIGEST-TAG/", "a stored run found not whole (a file cut short or lost), moved "
+                            "aside with one line saying why; the run runs again"),
+    ("battery.json", "the validation battery last run into this store (its claims file's text, "
+                     "substrates, seeds, command, time taken): `physswarm report STORE` reads it"),
+)
 ELSEWHERE = "give another --store"
 
 

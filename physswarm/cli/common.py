@@ -17,6 +17,27 @@ CONTROLLER_HELP = (f"the module program: {', '.join(registry.BUNDLED)}, module:C
                    f"(world key 'controller', default {registry.DEFAULT_CONTROLLER})")
 
 
+#: The exit statuses of every subcommand (the reference lists them from here).
+DONE, REGRESSED, BAD_INPUT, VIOLATION = 0, 1, 2, 3
+#: A command stopped by a signal exits with this plus the signal's number, as a shell shows it.
+SIGNALLED = 128
+EXIT_STATUSES = {
+    DONE: "done",
+    REGRESSED: "`regress check` found a regression (or, with `--same-seeds`, a difference); a "
+               "check of another controller found it worse",
+    BAD_INPUT: "bad input, before anything is written: an unknown key, a wrong type, a value out "
+               "of range, an unknown world, physics keys the integrator cannot hold, a malformed "
+               "claims, suite, rows or baseline file (one line naming the file, entry and key); "
+               "or a file that cannot be read or written (one line naming the path: a read-only "
+               "or full disk, `--out` under a file, a world file that is not TOML text, a "
+               "`metrics.csv` cut short, a closed pipe on standard output, a video that failed)",
+    VIOLATION: "an invariant broken under `--check` (the run writes `summary.json`, with "
+               "`violation`, and `metrics.csv` up to the last step that held)",
+    SIGNALLED: "plus N: stopped by signal N (130 Ctrl-C, SIGINT; 143 SIGTERM; 129 SIGHUP), "
+               "after writing what was done",
+}
+
+
 class UsageError(Exception):
     """Bad command-line input: reported in one line, exit status 2."""
 

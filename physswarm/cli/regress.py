@@ -5,8 +5,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from physswarm.cli.common import (CONTROLLER_HELP, UsageError, add_executor_options, executor,
-                                  whole)
+from physswarm.cli.common import (CONTROLLER_HELP, DONE, REGRESSED, UsageError,
+                                  add_executor_options, executor, whole)
 from physswarm.core import registry
 from physswarm.core.specfile import MOST_SEEDS
 
@@ -69,4 +69,4 @@ def cmd_regress(args) -> int:
                            same_seeds=args.same_seeds, substrates=substrates, store=store,
                            executor=runner)
     print(result.report())
-    return 0 if result.passed else 1
+    return DONE if result.passed else REGRESSED

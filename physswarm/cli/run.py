@@ -8,7 +8,8 @@ import sys
 from pathlib import Path
 
 from physswarm.cli import recording as recordings
-from physswarm.cli.common import CONTROLLER_HELP, overrides, out_folder, whole
+from physswarm.cli.common import (BAD_INPUT, CONTROLLER_HELP, DONE, SIGNALLED, VIOLATION, overrides,
+                                  out_folder, whole)
 from physswarm.core import registry
 from physswarm.core.specfile import LARGEST_SEED
 from physswarm.core.interrupt import exit_status, signal_number, signal_of, signals_deferred
@@ -16,7 +17,7 @@ from physswarm.runner.run import DEFAULT_SUBSTRATE, SUBSTRATES, run
 from physswarm.scenario import world as worlds
 
 #: Exit status of a run stopped by a violated invariant.
-VIOLATION_STATUS = 3
+VIOLATION_STATUS = VIOLATION
 
 
 def _substrate(name: str) -> str:
@@ -98,8 +99,8 @@ def _report(args, result, recording, out: Path) -> int:
               f"{out}/metrics.csv up to step {summary['steps_run']})", file=sys.stderr)
         return VIOLATION_STATUS
     if summary["interrupted"]:
-        return 128 + signal_number(summary["signal"])
-    return 2 if failures else 0
+        return SIGNALLED + signal_number(summary["signal"])
+    return BAD_INPUT if failures else DONE
 
 
 def format_summary(s: dict, wall_time: float, out: Path) -> str:

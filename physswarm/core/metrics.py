@@ -26,6 +26,30 @@ SMALL_GROUP = 3
 COLUMNS = ("step", "active", "dormant", "failed", "groups", "small_groups", "potential_region",
            "shape_index", "shape_raw", "light_reached", "moves", "moves_started",
            "steps_since_move")
+#: What each column of metrics.csv holds (one row per control step; step 0 is the start).
+COLUMN_HELP = {
+    "step": "the control step (0: the start, before any step)",
+    "active": "active modules",
+    "dormant": "dormant modules",
+    "failed": "modules failed for good (neither active nor dormant; imperfect hardware)",
+    "groups": "groups of touching active modules (connected components)",
+    "small_groups": f"groups of at most {SMALL_GROUP} active modules (stray fragments)",
+    "potential_region": "active modules with a positive potential",
+    "shape_index": "the paper's morphological evaluation index: the active modules' mean distance "
+                   "from their centroid, divided by the same for as many modules packed as "
+                   "tightly as the hex lattice allows (1 for a compact disk)",
+    "shape_raw": "the undivided mean distance from the centroid, in module diameters (the paper's "
+                 "Fig. 7 table uses this value)",
+    "light_reached": "1 when an active module is on the light (within its reach, or on a goal cell) "
+                     "in this step, else 0",
+    "moves": "moves completed in this step",
+    "moves_started": "moves begun in this step: on the lattice a move is made the moment it is "
+                     "decided, so the two are equal; on disks a move can be abandoned and drive "
+                     "back (started = completed + abandoned)",
+    "steps_since_move": "control steps since a move was last completed anywhere in the swarm (0 in "
+                        "a step that completes one, and at step 0); moves started and abandoned "
+                        "do not reset it",
+}
 
 
 def read_metrics(path: Path) -> list[dict]:

@@ -7,6 +7,7 @@ Everything is read from the store and the evaluated claims (`physswarm.analysis.
 from __future__ import annotations
 
 import html
+import json
 import shutil
 import textwrap
 from dataclasses import dataclass
@@ -22,6 +23,8 @@ from physswarm.analysis.regress import seed_range
 from physswarm.batch.store import RunKey, Store
 from physswarm.core import registry
 
+#: The report's provenance as data (command, time, version, model code), beside its page.
+PROVENANCE = "provenance.json"
 SUBSTRATE_COLOURS = {"lattice": "#1f77b4", "physics": "#ff7f0e"}
 VERDICT_CLASS = {"holds": "holds", "fails": "fails", "inconclusive": "inconclusive"}
 
@@ -75,15 +78,18 @@ def build(results: list[dict], battery: validate.Battery, record: dict, store: S
         sections.append({**r, "figures": figures,
                          "videos": videos.get(claim.world_name, []) if first == claim.id else [],
                          "videos_in": None if first == claim.id else first})
+    code = "; ".join(f"{s} {', '.join(sorted({k.code for k in battery.keys() if k.substrate == s}))}"
+                     for s in battery.substrates)
     page = _environment().get_template("report.html.j2").render(
         sections=sections, substrates=battery.substrates, record=record,
         controllers=sorted({registry.controller_label(k.params["controller"])
                             for k in battery.keys()}),
-        version=physswarm.__version__, quick=battery.quick,
-        code="; ".join(f"{s} {', '.join(sorted({k.code for k in battery.keys() if k.substrate == s}))}"
-                       for s in battery.substrates),
+        version=physswarm.__version__, quick=battery.quick, code=code,
         totals=_totals(results, battery.substrates))
     write_atomic(out / "index.html", page)
+    # what the page's provenance shows, for the documentation's results page (`physswarm docs battery`)
+    write_atomic(out / PROVENANCE, json.dumps({**record, "version": physswarm.__version__,
+                                               "code": code}, indent=2) + "\n")
     return out / "index.html"
 
 
@@ -234,6 +240,9 @@ def comparison_page(comparison: compare.Comparison, command: str, out: Path) -> 
         light="steps_to_light" in {r.metric for r in comparison.rows},
         names=dict(zip(comparison.labels, comparison.controllers)))
     write_atomic(out / "index.html", page)
+    # what the page's provenance shows, for the documentation's results page (`physswarm docs battery`)
+    write_atomic(out / PROVENANCE, json.dumps({**record, "version": physswarm.__version__,
+                                               "code": code}, indent=2) + "\n")
     return out / "index.html"
 
 

@@ -183,6 +183,42 @@ def metrics_csv(rows: list[dict]) -> str:
     return buf.getvalue()
 
 
+#: What each field of summary.json holds, in the order a run writes them.
+SUMMARY_HELP = {
+    "world": "the world's name",
+    "substrate": "the substrate it ran on",
+    "seed": "the run's seed",
+    "params": "every world key, resolved (with the steps and stop rule the run used, "
+              "--steps and --no-stop-at-light included)",
+    "modules_initial": "modules at the start, active and dormant",
+    "steps_run": "control steps run",
+    "active_final": "active modules at the end",
+    "dormant_final": "dormant modules at the end",
+    "failed_final": "modules failed for good by the end (imperfect hardware)",
+    "groups_final": "groups of active modules at the end",
+    "small_groups_final": f"groups of at most {metrics.SMALL_GROUP} active modules at the end",
+    "large_groups_final": f"groups of more than {metrics.SMALL_GROUP} at the end",
+    "steps_to_light": "the first step at which a module is on the light (null if not reached)",
+    "shape_index_mean": "the shape index averaged over steps 1..T, T the step the light was "
+                        "reached or the last",
+    "shape_raw_mean": "the raw shape (mean distance from the centroid) averaged the same way",
+    "moves_per_step": "moves completed per step",
+    "moves_started_per_step": "moves begun per step",
+    "steps_since_move_final": "control steps since a move was last completed, at the end: as long "
+                              "as the time since it froze for a group that can no longer move",
+    "longest_stall": "the longest run of control steps in which no move was completed anywhere",
+    "potential_rho_final": "Spearman's rank correlation of the last step's potentials against the "
+                           "distance from the group's centroid: negative when the potential rises "
+                           "towards the centre (Fig. 5)",
+    "neighbours_final": "active neighbours per active module at the end: a net (Fig. 10B) has "
+                        "fewer than round spots",
+    "largest_group_final": "the active modules of the largest group at the end",
+    "interrupted": "true when a stop signal ended the run early",
+    "signal": "the stop signal's name, or null",
+    "violation": "the invariant broken under --check, or null",
+}
+
+
 def summary_json(summary: dict) -> str:
     return json.dumps(summary, indent=2) + "\n"
 
