@@ -27,6 +27,7 @@
                         --out FILE.csv
     physswarm twin [PROGRAM.js] [--ablation] [--rows FILE] [--seeds 0-9] --out DIR
     physswarm store prune [--store DIR] [--dry-run]
+    physswarm docs reference|picture|gallery|battery|twin|robustness ...
 
 Bad input exits with status 2 and one line naming the offending key or value, before anything
 is written; so does a file that cannot be read or written, naming its path. A run stopped by a
@@ -43,15 +44,15 @@ import os
 import signal
 import sys
 
-from physswarm.cli import (compare, media, new_controller, program, regress, robustness, run,
-                           store, sweep, validate, worlds)
-from physswarm.cli.common import Parser, UsageError, os_error_text
+from physswarm.cli import (compare, docs, media, new_controller, program, regress, robustness,
+                           run, store, sweep, validate, worlds)
+from physswarm.cli.common import BAD_INPUT, SIGNALLED, Parser, UsageError, os_error_text
 from physswarm.core.interrupt import exit_status, signal_of, stop_on_signals
 
 #: The subcommand modules, in the order the help lists them; each adds its parser(s), whose
 #: defaults name the function that carries the subcommand out (``handler``).
 SUBCOMMANDS = (run, media, sweep, compare, robustness, validate, regress, new_controller, program,
-               worlds, store)
+               worlds, store, docs)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -82,15 +83,15 @@ def main(argv: list[str] | None = None) -> int:
         except (WorldError, UsageError, StoreError, ClaimError, SuiteError,
                 BaselineError, ControllerError, SubstrateError, ProgramError) as exc:
             print(f"physswarm: error: {exc}", file=sys.stderr)
-            return 2
+            return BAD_INPUT
         except BatchInterrupted as exc:
             print(f"physswarm: {exc}; run the same command again to finish", file=sys.stderr)
-            return 128 + exc.signum
+            return SIGNALLED + exc.signum
         except OSError as exc:
             if exc.errno == errno.EPIPE:  # nothing more can go there, not even at exit
                 os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
             print(f"physswarm: error: {os_error_text(exc)}", file=sys.stderr)
-            return 2
+            return BAD_INPUT
         except KeyboardInterrupt as exc:
             print(f"physswarm: stopped by {signal.Signals(signal_of(exc)).name}",
                   file=sys.stderr)
