@@ -2,12 +2,11 @@
 end to end into a report that a browser opens."""
 
 import json
-import os
-import shutil
-import subprocess
 
 import numpy as np
 import pytest
+
+import browser
 
 from physswarm.analysis import claims, verdicts
 from physswarm.cli import main as cli
@@ -202,61 +201,15 @@ def test_the_report_is_rebuilt_from_the_store_alone_and_reruns_nothing(small_rep
     assert rebuilt == json.loads((tmp_path / "again" / "claims.json").read_text())
 
 
-PROBE = """<script>
-window.addEventListener("load", async () => {
-  const images = [...document.images].map(i => ({src: i.getAttribute("src"),
-                                                 ok: i.complete && i.naturalWidth > 0}));
-  const videos = await Promise.all([...document.querySelectorAll("video")].map(v =>
-    new Promise(done => {
-      const report = () => done({src: v.getAttribute("src"), readyState: v.readyState});
-      if (v.readyState >= 2) return report();
-      v.addEventListener("loadeddata", report);
-      v.addEventListener("error", report);
-      setTimeout(report, 15000);
-    })));
-  const out = document.createElement("pre");
-  out.id = "physswarm-check";
-  out.textContent = JSON.stringify({images, videos});
-  document.body.appendChild(out);
-});
-</script>"""
-CHROMIUM = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-            "--disable-background-networking", "--disable-component-update", "--disable-sync",
-            "--hide-scrollbars", "--autoplay-policy=no-user-gesture-required"]
-
-
-def _chromium() -> str:
-    found = shutil.which("chromium") or shutil.which("chromium-browser")
-    if found is None:
-        if os.environ.get("CI"):
-            pytest.fail("Chromium is not installed: .ci/run must install Debian's chromium")
-        pytest.skip("no Chromium here (apt-get install chromium) to open the report")
-    return found
-
-
 def test_the_report_opens_in_a_browser_with_every_image_and_video_playing(small_report,
                                                                           tmp_path):
-    browser = _chromium()
     report = small_report / "report"
-    page = (report / "index.html").read_text()
-    probe = report / "_check.html"
-    probe.write_text(page.replace("</body>", PROBE + "</body>"))
-    common = [browser, *CHROMIUM, f"--user-data-dir={tmp_path / 'profile'}"]
-    dom = subprocess.run([*common, "--virtual-time-budget=30000", "--dump-dom",
-                          probe.as_uri()], capture_output=True, text=True, timeout=180).stdout
-    probe.unlink()
-    start = dom.index('<pre id="physswarm-check">') + len('<pre id="physswarm-check">')
-    found = json.loads(dom[start:dom.index("</pre>", start)].replace("&quot;", '"'))
+    found = browser.probe(tmp_path, report / "index.html")
     assert len(found["images"]) >= 4 and all(i["ok"] for i in found["images"]), found["images"]
     assert len(found["videos"]) == 2  # light, on each substrate
     assert all(v["readyState"] >= 2 for v in found["videos"]), found["videos"]
 
-    shot = tmp_path / "page.png"
-    subprocess.run([*common, "--window-size=1200,2400", f"--screenshot={shot}",
-                    (report / "index.html").as_uri()], capture_output=True, timeout=180)
-    from matplotlib.image import imread
-
-    pixels = imread(shot)[..., :3]
+    pixels = browser.screenshot(tmp_path, report / "index.html")
     assert pixels.std() > 0.05  # not a blank page
     assert (pixels.mean(axis=2) < 0.5).mean() > 0.005  # text and figures drawn on it
 
