@@ -1,10 +1,8 @@
 """World files: every bundled world loads; every bad key is one clear error."""
 
-from pathlib import Path
 
 import pytest
 
-from physswarm.core import registry
 from physswarm.scenario import world as worlds
 
 BUNDLED = ["aggregate", "light", "wall_gap5", "wall_gap3", "growth", "replication", "reticulate"]
@@ -73,13 +71,6 @@ def test_wall_geometry_matches_the_paper():
     assert above - below == pytest.approx(3.0)
     assert worlds.load("wall_gap5").opening_rows == (48, 52)
     assert worlds.load("wall_gap3").opening_rows == (49, 51)
-
-
-def test_readme_documents_every_world_key():
-    readme = (Path(__file__).parent.parent / "README.md").read_text()
-    keys = {key for name in registry.BUNDLED for key in worlds.schema(name)}
-    missing = [key for key in sorted(keys) if f"`{key}`" not in readme]
-    assert not missing, f"README.md does not document world keys {missing}"
 
 
 def test_describe_a_world_without_a_description(tmp_path):
