@@ -1,7 +1,7 @@
 """Ishida's neighbour-only Turing-pattern controller, vectorised over modules.
 
 Every function here is one piece of the module program of the paper (described in the
-README's "The discrete model"). Each reads only a `FaceView` (what is on the module's six
+documentation's explanation page, docs/explanation/discrete-model.md). Each reads only a `FaceView` (what is on the module's six
 faces, its light sensing) and the module's own state, and draws its randomness from the numpy
 `Generator` it is handed. The same code drives the hex lattice and the Pymunk disks.
 

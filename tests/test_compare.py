@@ -53,7 +53,7 @@ def test_a_controller_compared_with_itself_differs_in_nothing(store):
 
 def test_turing_takes_longer_to_the_light_than_the_baseline_and_is_rounder(turing_and_baseline):
     # the baseline (light and guard, no potential) is known to reach the light about twice as
-    # fast and less round (README, "What the Turing potential adds")
+    # fast and less round (docs/explanation/regression.md, "What the quick suite catches")
     rows = {r.metric: r for r in turing_and_baseline.rows if r.controller == "baseline"}
     steps, shape = rows["steps_to_light"], rows["shape_index_mean"]
     assert steps.reference == "turing" and steps.reached == len(SEEDS)

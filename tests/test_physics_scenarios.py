@@ -56,7 +56,7 @@ def test_a_group_of_17_reaches_the_light_as_one():
     """R = 2 (17 modules, the paper's smallest group in Table 1), full size, 3000 control steps
     at most. Such a group opens into rings that no module could leave or fill, and froze (none
     of seeds 1-5 got there before the fix); the median bound is about twice the R = 3 median on
-    disks (README). A run that reaches the light never stood still for 100 steps on the way."""
+    disks (docs/explanation/continuous-substrate.md). A run that reaches the light never stood still for 100 steps on the way."""
     steps = []
     for seed in SEEDS:
         s = _run("light", ["R=2"], seed, steps=3000)[0].summary

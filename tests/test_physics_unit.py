@@ -251,8 +251,8 @@ def test_a_ring_the_guard_holds_moves_on(n):
     assert crossed >= 3
 
 
-# Where the 17 modules of `light` with R = 2, seed 1, stood at control step 700 before the fix
-# of issue 13 (main at 19a3530), all active: the last move had been at step 455, 11 of them
+# Where the 17 modules of `light` with R = 2, seed 1, stood at control step 700 before the ring
+# fix (docs/explanation/continuous-substrate.md, "Rings"), all active: the last move had been at step 455, 11 of them
 # had two neighbours on faces not side by side (a bridge the guard holds) and the other 6 only
 # a gap face between unlinked neighbours, whose slot the module itself or the far side of
 # its ring crowded.

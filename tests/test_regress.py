@@ -178,7 +178,7 @@ def test_the_unchanged_controller_passes_on_the_check_seeds(unchanged_check):
 def test_the_false_alarm_rate_stays_below_alpha_when_recorded_runs_are_split(unchanged_check):
     """All 16 runs of each scenario and substrate (8 baseline, 8 check seeds) are of the same
     controller and code: split at random into two halves 10,000 times, no split may look like a
-    regression more often than alpha promises (the README quotes the figures)."""
+    regression more often than alpha promises (docs/explanation/regression.md quotes the figures)."""
     by_group = {}
     for row in unchanged_check.rows:
         group = by_group.setdefault((row.scenario, row.substrate), ([], {}))
@@ -237,7 +237,8 @@ def test_a_regression_of_the_baselines_own_controller_says_how_to_record_it_agai
 
 
 def test_checking_another_controller_against_a_baseline_reads_as_a_comparison(store, capsys):
-    # the baseline controller against turing's: faster to the light and less round (README)
+    # the baseline controller against turing's: faster to the light and less round
+    # (docs/explanation/regression.md)
     result = regress.check(regress.read_baseline(BASELINE), controller="baseline",
                            substrates=["lattice"], scenarios=["light"], store=Store(store),
                            executor=Executor(workers=1), progress=False)

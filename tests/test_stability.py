@@ -114,7 +114,7 @@ def test_a_bond_latched_as_the_moves_end_is_counted_in_the_settling():
         worlds.validate({**base, **physics})
     world = worlds.World("drawn", {**worlds.validate(base).params, **physics})
     # seed 9: of seeds 0-11, the one whose strike comes within 20 steps on the physics since
-    # the gap-filling slots of issue 13 (at step 10); none of them breaks with settle = 15
+    # the gap-filling slots of the ring fix (at step 10); none of them breaks with settle = 15
     rng = np.random.default_rng(9)
     sub = PhysicsSubstrate(world, TuringController(world.params), rng)
     sub.settle = 6

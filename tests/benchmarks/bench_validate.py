@@ -5,7 +5,7 @@ battery with the time per claim.
     python tests/benchmarks/bench_validate.py                 # quick: 1 vs 2 workers vs Dask
     python tests/benchmarks/bench_validate.py --full --workers 2 --store runs/full
 
-Prints wall times and the ratios the README quotes. Speed is measured here, never in tests.
+Prints wall times and the ratios docs/results/performance.md quotes. Speed is measured here, never in tests.
 """
 
 from __future__ import annotations
@@ -35,7 +35,7 @@ def quick(repeats: int) -> None:
     import dask
     from dask.distributed import LocalCluster
 
-    # as the README advises for a cluster's workers: their statistical profiler off
+    # as docs/how-to/cluster.md advises for a cluster's workers: their statistical profiler off
     dask.config.set({"distributed.worker.profile.enabled": False})
 
     results: dict[str, list[float]] = {"1 worker": [], "2 workers": [], "Dask, 2 workers": []}

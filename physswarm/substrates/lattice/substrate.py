@@ -1,6 +1,6 @@
 """The paper's own world: modules on a periodic 100 x 100 odd-r hex lattice.
 
-One time step follows the discrete model (the README's "The discrete model") in the phases of
+One time step follows the discrete model (docs/explanation/discrete-model.md) in the phases of
 `physswarm.core.contract.control_step`. In the dormant walk and the moves, modules act one at a time
 in a fresh random order (or the program's sweep). With a controller that offers its decision
 compiled (and a subclass of it that overrides none of what that decision stands for,

@@ -17,7 +17,8 @@ aside: an arc move's relative to its pivot (its *anchor*); a flanked move's rela
 midpoint of its two flankers, which yield about equally, so that neither drags the slot its
 way; a gap-closing squeeze's relative to the module it goes to touch (its anchor). Holding a
 flanked slot relative to one flanker, always the one on the face before, made every squeeze
-lean the same way round, and groups drifted sideways of where they headed (README).
+lean the same way round, and groups drifted sideways of where they headed
+(docs/explanation/continuous-substrate.md, "Rings").
 
 A move that has not arrived within `move_timeout` substeps is abandoned: the mover drives back
 to where it started (relative to its anchor) until its move round ends (see the substrate).

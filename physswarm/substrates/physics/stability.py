@@ -47,7 +47,7 @@ once that move has made two disks overlap, and Pymunk then corrects a fraction
 
 `problem` names the first limit a world's keys break, in one line naming them and saying how
 far they may go. How close the limits are to where runs start to fail is measured by
-tests/benchmarks/bench_stability.py (figures in the README).
+tests/benchmarks/bench_stability.py (figures in docs/explanation/stability.md).
 """
 
 from __future__ import annotations
