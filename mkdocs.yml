@@ -12,10 +12,13 @@ theme:
   font: false
   features:
     - navigation.sections
+    - navigation.indexes
     - navigation.top
     - content.code.copy
   palette:
     primary: indigo
+extra_css:
+  - stylesheets/extra.css
 markdown_extensions:
   - tables
   - toc:
@@ -57,6 +60,7 @@ nav:
   - Explanation:
       - Architecture: explanation/architecture.md
       - The discrete model: explanation/discrete-model.md
+      - How the lattice runs its moves: explanation/lattice-moves.md
       - The continuous substrate: explanation/continuous-substrate.md
       - Stability limits and invariants: explanation/stability.md
       - The published program and its twin: explanation/program-twin.md

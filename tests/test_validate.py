@@ -201,6 +201,19 @@ def test_the_report_is_rebuilt_from_the_store_alone_and_reruns_nothing(small_rep
     assert rebuilt == json.loads((tmp_path / "again" / "claims.json").read_text())
 
 
+def test_the_documentation_page_of_a_battery_is_written_from_its_report_folder(small_report,
+                                                                            tmp_path):
+    page = tmp_path / "battery.md"
+    assert cli.main(["docs", "battery", str(small_report / "report"), "--out", str(page)]) == 0
+    text = page.read_text()
+    results = json.loads((small_report / "report" / "claims.json").read_text())
+    for substrate in ("lattice", "physics"):
+        held = sum(r["substrates"][substrate]["verdict"]["verdict"] == "holds" for r in results)
+        assert f"- **{substrate}**: of {len(results)} claims, {held} holds," in text
+    assert all(f"| {r['source']}: {r['text']} |" in text for r in results)
+    assert "| command | `physswarm" in text  # the report's own provenance
+
+
 def test_the_report_opens_in_a_browser_with_every_image_and_video_playing(small_report,
                                                                           tmp_path):
     report = small_report / "report"

@@ -4,7 +4,7 @@
 
 Times `LatticeSubstrate.step` alone (the model), then the same with the per-step metrics the
 runner records, and prints the figures beside the targets: 1.1 ms per step on the standard case
-(the published program needs ~34 ms per step in Node.js; 1.1 ms is 30x that), 10 ms per step
+(the published program takes 11.7 ms per step on Node.js 20), 10 ms per step
 on dense growth (q = 0.3, about 3000 modules), and 1.5 ms per step on the standard case with
 every behaviour of the published program on (compat = "program"). Best of K repeats, after a
 warm-up.
@@ -26,7 +26,9 @@ CASES = [
     ("dense growth (q = 0.3)", "growth", ["q=0.3"], 10.0),
     ("standard, program preset", "light", ["compat=program"], 1.5),
 ]
-PUBLISHED_MS = 34.0
+#: The published program's time per step on Node.js 20, measured over the 170 program runs of
+#: the twin comparison (docs/how-to/program.md).
+PUBLISHED_MS = 11.7
 
 
 def time_steps(world_name, overrides, steps, repeats, with_metrics, seed=1):

@@ -1,0 +1,122 @@
+"""The results pages are written by a command from what runs wrote (`physswarm docs battery`,
+`twin`, `robustness`), each with its provenance; bad input is one line and writes nothing. The
+committed robustness page is what its command gives from the committed CSVs."""
+
+import json
+import shutil
+from pathlib import Path
+
+import pytest
+
+from physswarm.cli.main import main
+
+DOCS = Path(__file__).parent.parent / "docs"
+
+
+def _verdict(verdict):
+    return {"verdict": verdict, "effect": 0.5, "estimate": 1.2, "low": 1.1, "high": 1.3,
+            "p_value": 0.01, "note": ""}
+
+
+def _claim(id_, lattice, physics, medians=(1042.0, 379.0)):
+    samples = [{"n": 10, "median": m, "q1": m, "q3": m, "values": [m] * 10} for m in medians]
+    return {"id": id_, "source": "Fig. 7", "text": f"claim {id_}", "relation": "less",
+            "world": "light", "samples": ["p = 0", "p = 8"], "metrics": ["steps_to_light"] * 2,
+            "paper": [557, 1738], "seeds": 10, "min_seeds": 5, "seconds": 12.0,
+            "substrates": {"lattice": {"verdict": _verdict(lattice), "samples": samples,
+                                       "unreached": [0, 0]},
+                           "physics": {"verdict": _verdict(physics), "samples": samples,
+                                       "unreached": [0, 0]}},
+            "physics_lattice": {"estimate": 1.46, "low": 1.39, "high": 1.51}}
+
+
+@pytest.fixture
+def report(tmp_path):
+    folder = tmp_path / "report"
+    folder.mkdir()
+    claims = [_claim("a", "holds", "holds"), _claim("b", "fails", "inconclusive"),
+              _claim("c", "inconclusive", "holds")]
+    (folder / "claims.json").write_text(json.dumps(claims))
+    (folder / "provenance.json").write_text(json.dumps(
+        {"command": "physswarm validate --out report", "finished": "2026-01-02 03:04:05 UTC",
+         "seconds": 3600.5, "version": "0.1.0", "code": "lattice abc; physics def"}))
+    return folder
+
+
+def test_the_battery_page_counts_the_verdicts_and_shows_each_claim_with_its_provenance(
+        report, tmp_path):
+    page = tmp_path / "docs" / "battery.md"
+    assert main(["docs", "battery", str(report), "--out", str(page)]) == 0
+    text = page.read_text()
+    assert "- **lattice**: of 3 claims, 1 holds, 1 fails, 1 inconclusive." in text
+    assert "- **physics**: of 3 claims, 2 holds, 0 fails, 1 inconclusive." in text
+    row = next(line for line in text.splitlines() if line.startswith("| Fig. 7: claim b |"))
+    assert row == ("| Fig. 7: claim b | 557, 1738 | 1042, 379 | **fails** | 1042, 379 | "
+                   "**inconclusive** | 1.46 [1.39-1.51] |")
+    assert "| command | `physswarm validate --out report` |" in text
+    assert "| finished | 2026-01-02 03:04:05 UTC |" in text
+    for field in ("page written", "at commit", "on", "by"):
+        assert f"| {field} |" in text
+
+
+@pytest.mark.parametrize("broken", ["[]", "{}", "not json", None])
+def test_a_folder_that_is_not_a_report_is_one_line_and_writes_nothing(broken, tmp_path, capsys):
+    folder = tmp_path / "report"
+    folder.mkdir()
+    if broken is not None:
+        (folder / "claims.json").write_text(broken)
+    page = tmp_path / "battery.md"
+    assert main(["docs", "battery", str(folder), "--out", str(page)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "claims.json" in err
+    assert not page.exists()
+
+
+def test_the_twin_page_holds_the_twins_tables_and_the_command_that_measured_them(tmp_path):
+    folder = tmp_path / "twin"
+    folder.mkdir()
+    table = "| row | program steps |\n|---|---|\n| standard | 1804 [1437-1958] |\n"
+    (folder / "twin.md").write_text(table + "\n1 of 1 rows match\n")
+    page = tmp_path / "twin.md"
+    assert main(["docs", "twin", str(folder), "--command", "physswarm twin p.js --out twin/",
+                 "--out", str(page)]) == 0
+    text = page.read_text()
+    assert "| standard | 1804 [1437-1958] |" in text and "1 of 1 rows match" in text
+    assert "## The ablation" not in text  # no ablation.md in the folder
+    assert "| measured by | `physswarm twin p.js --out twin/` |" in text
+    (folder / "ablation.md").write_text("| configuration | x clean |\n|---|---|\n| all | 1.70 |\n")
+    assert main(["docs", "twin", str(folder), "--command", "c", "--out", str(page)]) == 0
+    assert "## The ablation" in page.read_text() and "| all | 1.70 |" in page.read_text()
+
+
+def test_the_robustness_page_shows_where_each_claim_breaks_per_world(tmp_path):
+    folder = tmp_path / "robustness"
+    folder.mkdir()
+    (folder / "robustness-face_miss_rate-breaks.csv").write_text(
+        "imperfection,world,substrate,claim,holds_to,breaks_at\n"
+        "face_miss_rate,light,lattice,reaches the light,0.4,\n"
+        "face_miss_rate,light,lattice,one group,0.0,0.05\n"
+        "face_miss_rate,light,physics,reaches the light,0.4,\n"
+        "face_miss_rate,light,physics,one group,0.05,0.1\n")
+    page = tmp_path / "results" / "robustness.md"
+    assert main(["docs", "robustness", str(folder), "--command", "physswarm robustness x",
+                 "--out", str(page)]) == 0
+    text = page.read_text()
+    assert "## `light`" in text
+    row = next(line for line in text.splitlines() if line.startswith("| `face_miss_rate` |"))
+    assert row.endswith("| holds / holds | 0.05 / 0.1 |")
+    assert "![" not in text  # no plot in the folder, none shown
+
+
+def test_the_committed_robustness_page_is_what_its_command_gives_from_the_committed_csvs(
+        tmp_path):
+    committed = (DOCS / "results" / "robustness.md").read_text()
+    shutil.copytree(DOCS / "robustness", tmp_path / "docs" / "robustness")
+    page = tmp_path / "docs" / "results" / "robustness.md"
+    command = committed.split("| measured by | `")[1].split("` |")[0]
+    assert main(["docs", "robustness", str(tmp_path / "docs" / "robustness"), "--command",
+                 command, "--out", str(page)]) == 0
+    # the same but for the foot (when, at which commit, by which command the page was written)
+    assert page.read_text().split("## Provenance")[0] == committed.split("## Provenance")[0], (
+        "docs/results/robustness.md is stale: run physswarm docs robustness docs/robustness "
+        "--command '...' --out docs/results/robustness.md")
