@@ -120,3 +120,28 @@ def test_the_committed_robustness_page_is_what_its_command_gives_from_the_commit
     assert page.read_text().split("## Provenance")[0] == committed.split("## Provenance")[0], (
         "docs/results/robustness.md is stale: run physswarm docs robustness docs/robustness "
         "--command '...' --out docs/results/robustness.md")
+
+
+def test_the_performance_page_holds_each_benchmarks_output_with_its_command(tmp_path, capsys):
+    folder = tmp_path / "bench"
+    folder.mkdir()
+    (folder / "bench_lattice.txt").write_text("case  ms/step\nstandard  1.170\n")
+    (folder / "bench_video.txt").write_text("")
+    record = {"commit": "abc123", "machine": "a test machine", "benchmarks": [
+        {"name": "bench_lattice", "command": "python tests/benchmarks/bench_lattice.py",
+         "about": "Lattice speed.", "started": "2026-01-01 00:00 UTC", "seconds": 40.0,
+         "status": 0},
+        {"name": "bench_video", "command": "python tests/benchmarks/bench_video.py",
+         "about": "Cost of a video.", "started": "2026-01-01 00:01 UTC", "seconds": 1.0,
+         "status": 1}]}
+    (folder / "benchmarks.json").write_text(json.dumps(record))
+    page = tmp_path / "performance.md"
+    assert main(["docs", "performance", str(folder), "--out", str(page)]) == 0
+    text = page.read_text()
+    assert "## bench_lattice\n\nLattice speed.\n\n    python tests/benchmarks/bench_lattice.py" in text
+    assert "```text\ncase  ms/step\nstandard  1.170\n```" in text
+    assert "**It failed (exit status 1).**" in text
+    assert "| measured at commit | abc123 |" in text
+    (folder / "benchmarks.json").write_text("{}")
+    assert main(["docs", "performance", str(folder), "--out", str(tmp_path / "p2.md")]) == 2
+    assert "run_all.py" in capsys.readouterr().err and not (tmp_path / "p2.md").exists()

@@ -6,6 +6,7 @@
     physswarm docs battery REPORT --out PAGE.md           results pages, from what runs wrote
     physswarm docs twin DIR --command TEXT --out PAGE.md
     physswarm docs robustness DIR --command TEXT --out PAGE.md
+    physswarm docs performance DIR --out PAGE.md          (DIR: tests/benchmarks/run_all.py --out)
 """
 
 from __future__ import annotations
@@ -64,14 +65,18 @@ def _add_results(docs) -> None:
     p_rob = docs.add_parser("robustness", help="the robustness results page, from the folder "
                                                "physswarm robustness wrote")
     p_rob.add_argument("folder", type=Path)
+    p_perf = docs.add_parser("performance", help="the performance page, from the folder "
+                                                 "tests/benchmarks/run_all.py wrote")
+    p_perf.add_argument("folder", type=Path)
     for parser in (p_twin, p_rob):
         parser.add_argument("--command", required=True,
                             help="the command that wrote the folder (the page's provenance)")
-    for parser in (p_bat, p_twin, p_rob):
+    for parser in (p_bat, p_twin, p_rob, p_perf):
         parser.add_argument("--out", type=Path, required=True,
                             help="the page to write (.md)")
     p_twin.set_defaults(handler=cmd_twin)
     p_rob.set_defaults(handler=cmd_robustness)
+    p_perf.set_defaults(handler=cmd_performance)
 
 
 def cmd_reference(args) -> int:
@@ -133,4 +138,13 @@ def cmd_gallery(args) -> int:
     size = option_size(GALLERY["size"], "--size", even=True)
     names = args.worlds.split(",") if args.worlds else None
     docs_media.gallery(args.site, names, steps, GALLERY["every"], size)
+    return DONE
+
+
+def cmd_performance(args) -> int:
+    from physswarm.cli import docs_results
+
+    page = docs_results.performance_page(_folder(args.folder, "benchmark folder"))
+    docs_results.write_page(args.out, page)
+    print(f"wrote {args.out}")
     return DONE

@@ -1,9 +1,10 @@
 """The results pages of the documentation site, written from what runs wrote: the validation
 battery from a report folder (`physswarm validate --out DIR`), the twin and its ablation from a
 `physswarm twin --out DIR` folder, the robustness curves from a `physswarm robustness --out DIR`
-folder. Each page ends with its provenance: what it was written from (and that source's own
-command and date where it records them), and when, at which commit, on which machine and by
-which command the page was written. No figure on them is typed by hand."""
+folder, the performance tables from the folder `tests/benchmarks/run_all.py` wrote. Each page
+ends with its provenance: what it was written from (and that source's own command and date
+where it records them), and when, at which commit, on which machine and by which command the
+page was written. No figure on them is typed by hand."""
 
 from __future__ import annotations
 
@@ -213,6 +214,33 @@ def robustness_page(folder: Path, command: str, out: Path) -> str:
             f"{curves.GROWTH_SHARE:.0%} of what they gain with perfect hardware.\n\n"
             + breaks_tables(found) + "## The curves\n\n" + plots
             + provenance(f"the CSVs and plots in `{folder.name}/`", measured))
+
+
+# --- performance ----------------------------------------------------------------------------
+
+def performance_page(folder: Path) -> str:
+    """From DIR/benchmarks.json and each benchmark's DIR/NAME.txt, as
+    ``python tests/benchmarks/run_all.py --out DIR`` writes them."""
+    try:
+        record = json.loads(_read(folder / "benchmarks.json", "benchmark record"))
+        found = [(b["name"], b["command"], b["about"], b["started"], b["seconds"], b["status"])
+                 for b in record["benchmarks"]]
+    except (ValueError, LookupError, TypeError):
+        raise UsageError(f"'{folder / 'benchmarks.json'}' is not the record of "
+                         f"tests/benchmarks/run_all.py") from None
+    sections = []
+    for name, command, what, started, seconds, status in found:
+        output = _read(folder / f"{name}.txt", "benchmark output").rstrip()
+        state = "" if status == 0 else f" **It failed (exit status {status}).**"
+        sections.append(f"## {name}\n\n{what}\n\n    {command}\n\nStarted {started}, took "
+                        f"{seconds} s.{state}\n\n```text\n{output}\n```\n")
+    return ("# Performance\n\nWhat a step, a video, the invariant check and a battery cost, as "
+            "the benchmarks in `tests/benchmarks/` printed them (speed is measured there, never "
+            "in the tests). How the lattice makes its steps fast is explained in [How the "
+            "lattice runs its moves](../explanation/lattice-moves.md).\n\n" + "\n".join(sections)
+            + provenance(f"the folder `{folder.name}/` that `tests/benchmarks/run_all.py` wrote",
+                         [("measured at commit", str(record.get("commit"))),
+                          ("measured on", str(record.get("machine")))]))
 
 
 # --- writing a page --------------------------------------------------------------------------

@@ -1,0 +1,70 @@
+"""Run the benchmarks the performance page quotes, one after another, and keep what each printed.
+
+    python tests/benchmarks/run_all.py --out bench/ [--only bench_lattice bench_video]
+    physswarm docs performance bench/ --out docs/results/performance.md
+
+Writes DIR/NAME.txt (a benchmark's standard output) and DIR/benchmarks.json: each benchmark's
+command, what it measures (its docstring's first paragraph), when it started, how long it took
+and its exit status, with the commit and the machine. Run it on a quiet machine: every figure
+is a time. A benchmark that fails is recorded as failed, and the others still run.
+"""
+
+from __future__ import annotations
+
+import argparse
+import ast
+import datetime
+import json
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+from physswarm.cli.docs_results import commit, machine
+
+HERE = Path(__file__).parent
+#: (benchmark, its arguments): those the performance page's figures come from.
+BENCHMARKS = [
+    ("bench_lattice", []),
+    ("bench_physics", ["--sizes", "100", "1000", "3000", "10000", "--light-seeds", "1"]),
+    ("bench_video", ["--substrate", "lattice"]),
+    ("bench_check", []),
+    ("bench_stability", []),
+    ("bench_validate", []),
+]
+
+
+def about(name: str) -> str:
+    """The first paragraph of a benchmark's docstring, on one line."""
+    text = ast.get_docstring(ast.parse((HERE / f"{name}.py").read_text())) or ""
+    return " ".join(text.split("\n\n")[0].split())
+
+
+def run(name: str, args: list[str], out: Path) -> dict:
+    command = ["python", f"tests/benchmarks/{name}.py", *args]
+    started = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
+    clock = time.perf_counter()
+    with open(out / f"{name}.txt", "w") as output:
+        status = subprocess.run([sys.executable, str(HERE / f"{name}.py"), *args],
+                                stdout=output, cwd=HERE.parent.parent).returncode
+    return {"name": name, "command": " ".join(command), "about": about(name),
+            "started": started, "seconds": round(time.perf_counter() - clock, 1),
+            "status": status}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--out", type=Path, required=True)
+    parser.add_argument("--only", nargs="+", choices=[name for name, _ in BENCHMARKS])
+    args = parser.parse_args()
+    args.out.mkdir(parents=True, exist_ok=True)
+    found = [run(name, extra, args.out) for name, extra in BENCHMARKS
+             if not args.only or name in args.only]
+    record = {"commit": commit(), "machine": machine(), "benchmarks": found}
+    (args.out / "benchmarks.json").write_text(json.dumps(record, indent=2) + "\n")
+    for b in found:
+        print(f"{b['name']}: {'done' if b['status'] == 0 else 'FAILED'} in {b['seconds']} s")
+
+
+if __name__ == "__main__":
+    main()
