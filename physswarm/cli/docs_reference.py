@@ -235,7 +235,7 @@ def gallery_page() -> str:
     from physswarm.scenario import world as worlds
 
     entries = [f"## `{name}`\n\n{worlds.describe(path)}\n\n"
-               f'<video src="{name}.mp4" controls muted loop playsinline width="480"></video>\n'
+               f'<video src="{name}.mp4" controls autoplay muted loop playsinline width="480"></video>\n'
                for name, path in sorted(bundled("worlds").items())]
     return page("Gallery", """
 Each bundled world on disks, the view following the group, bonds drawn. The clips are made into
