@@ -1,9 +1,11 @@
 """The documentation site builds with `mkdocs build --strict` (no broken link, no page left out
 of the navigation), and every page of it opens in headless Chromium: it renders with its
 theme, every image loads and every video plays (the gallery's clips, made into the built site
-by `physswarm docs gallery`, at a few steps each)."""
+by `physswarm docs gallery`, at a few steps each). The README stays a front door: short, its two
+commands first, its links and its animated picture there; `physswarm docs picture` writes one."""
 
 import os
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -64,3 +66,29 @@ def test_a_gallery_asked_of_a_site_not_built_is_one_line_and_writes_nothing(tmp_
     assert main(["docs", "gallery", "--site", str(tmp_path)]) == 2
     assert "has no gallery page" in capsys.readouterr().err
     assert list(tmp_path.iterdir()) == []
+
+
+def test_the_readme_is_a_front_door_whose_links_and_picture_are_there():
+    readme = (ROOT / "README.md").read_text()
+    lines = readme.splitlines()
+    assert len(lines) <= 250
+    opening = "\n".join(lines[:15])
+    assert 'pip install ".[video]" && physswarm run light --video' in opening
+    assert 'pip install ".[test]" && pytest' in opening
+    links = re.findall(r"\]\(([^)#]+)(?:#[^)]*)?\)", readme)
+    assert links and all((ROOT / link).exists() for link in links), links
+    picture = ROOT / "docs" / "light.webp"
+    assert "docs/light.webp" in links and picture.stat().st_size < 2_000_000
+
+
+def test_the_picture_command_writes_a_looping_animation_of_every_kth_step(tmp_path, capsys):
+    from PIL import Image
+
+    out = tmp_path / "light.webp"
+    assert main(["docs", "picture", "--steps", "3", "--every", "2", "--size", "96x72",
+                 "--out", str(out)]) == 0
+    with Image.open(out) as image:
+        assert image.n_frames == 3 and image.size == (96, 72)  # steps 0, 2 and the last, 3
+        assert image.info.get("loop") == 0
+    assert main(["docs", "picture", "--out", str(tmp_path / "light.png")]) == 2
+    assert "must end in .webp or .gif" in capsys.readouterr().err
