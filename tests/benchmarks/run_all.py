@@ -23,10 +23,13 @@ from pathlib import Path
 from physswarm.cli.docs_results import commit, machine
 
 HERE = Path(__file__).parent
+ROOT = HERE.parent.parent
+#: The physics benchmark lives in its substrate's package.
+MODULES = {"bench_physics": "physswarm.substrates.physics.benchmark"}
 #: (benchmark, its arguments): those the performance page's figures come from.
 BENCHMARKS = [
     ("bench_lattice", []),
-    ("bench_physics", ["--sizes", "100", "1000", "3000", "10000", "--light-seeds", "1"]),
+    ("bench_physics", []),
     ("bench_video", ["--substrate", "lattice"]),
     ("bench_check", []),
     ("bench_stability", []),
@@ -34,19 +37,30 @@ BENCHMARKS = [
 ]
 
 
+def _source(name: str) -> Path:
+    module = MODULES.get(name)
+    return HERE / f"{name}.py" if module is None else ROOT / (module.replace(".", "/") + ".py")
+
+
+def _argv(name: str) -> list[str]:
+    """How a benchmark is started, after the interpreter: a module or a script."""
+    module = MODULES.get(name)
+    return ["-m", module] if module else [f"tests/benchmarks/{name}.py"]
+
+
 def about(name: str) -> str:
     """The first paragraph of a benchmark's docstring, on one line."""
-    text = ast.get_docstring(ast.parse((HERE / f"{name}.py").read_text())) or ""
+    text = ast.get_docstring(ast.parse(_source(name).read_text())) or ""
     return " ".join(text.split("\n\n")[0].split())
 
 
 def run(name: str, args: list[str], out: Path) -> dict:
-    command = ["python", f"tests/benchmarks/{name}.py", *args]
+    command = ["python", *_argv(name), *args]
     started = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
     clock = time.perf_counter()
     with open(out / f"{name}.txt", "w") as output:
-        status = subprocess.run([sys.executable, str(HERE / f"{name}.py"), *args],
-                                stdout=output, cwd=HERE.parent.parent).returncode
+        status = subprocess.run([sys.executable, *_argv(name), *args],
+                                stdout=output, cwd=ROOT).returncode
     return {"name": name, "command": " ".join(command), "about": about(name),
             "started": started, "seconds": round(time.perf_counter() - clock, 1),
             "status": status}
