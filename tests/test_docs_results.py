@@ -59,6 +59,29 @@ def test_the_battery_page_counts_the_verdicts_and_shows_each_claim_with_its_prov
         assert f"| {field} |" in text
 
 
+def test_against_an_earlier_report_each_claim_shows_its_verdicts_and_the_ratio_of_medians(
+        report, tmp_path):
+    before = tmp_path / "before"
+    before.mkdir()
+    claims = [_claim("a", "holds", "inconclusive", medians=(521.0, 379.0)),
+              _claim("b", "fails", "inconclusive")]
+    (before / "claims.json").write_text(json.dumps(claims))
+    page = tmp_path / "battery.md"
+    assert main(["docs", "battery", str(report), "--before", str(before), "--out",
+                 str(page)]) == 0
+    text = page.read_text().split("## Against the earlier report")[1]
+    rows = [line for line in text.splitlines() if line.startswith("| Fig. 7: claim")]
+    # claim c is not in the earlier report; the first sample's every seed doubled: x 2
+    assert rows == ["| Fig. 7: claim a | lattice | holds | holds | 521 | 1042 | x 2 [2, 2] |",
+                    "| Fig. 7: claim a | physics | inconclusive | holds | 521 | 1042 | x 2 [2, 2] |",
+                    "| Fig. 7: claim b | lattice | fails | fails | 1042 | 1042 | x 1 [1, 1] |",
+                    "| Fig. 7: claim b | physics | inconclusive | inconclusive | 1042 | 1042 | "
+                    "x 1 [1, 1] |"]
+    assert main(["docs", "battery", str(report), "--before", str(tmp_path / "none"), "--out",
+                 str(tmp_path / "other.md")]) == 2
+    assert not (tmp_path / "other.md").exists()
+
+
 @pytest.mark.parametrize("broken", ["[]", "{}", "not json", None])
 def test_a_folder_that_is_not_a_report_is_one_line_and_writes_nothing(broken, tmp_path, capsys):
     folder = tmp_path / "report"

@@ -58,6 +58,9 @@ def _add_results(docs) -> None:
     p_bat = docs.add_parser("battery", help="the validation battery's results page, from the "
                                             "report folder physswarm validate wrote")
     p_bat.add_argument("report", type=Path, help="the report folder (claims.json)")
+    p_bat.add_argument("--before", type=Path, metavar="REPORT",
+                       help="an earlier report of the same claims (before a change of the "
+                            "model): each claim's verdict and first sample then and now")
     p_bat.set_defaults(handler=cmd_battery)
     p_twin = docs.add_parser("twin", help="the twin's results page, from the folder physswarm "
                                           "twin wrote (twin.md, ablation.md)")
@@ -96,7 +99,9 @@ def _folder(path: Path, what: str) -> Path:
 def cmd_battery(args) -> int:
     from physswarm.cli import docs_results
 
-    docs_results.write_page(args.out, docs_results.battery_page(_folder(args.report, "report")))
+    before = None if args.before is None else _folder(args.before, "--before report")
+    docs_results.write_page(args.out, docs_results.battery_page(_folder(args.report, "report"),
+                                                                before))
     print(f"wrote {args.out}")
     return DONE
 

@@ -18,6 +18,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
+
 from physswarm.cli.common import UsageError
 from physswarm.cli.docs_reference import table
 
@@ -107,13 +109,47 @@ def _counts(results: list[dict], substrates: list[str]) -> str:
     return "\n".join(lines) + "\n"
 
 
-def battery_page(report: Path) -> str:
+def _claims(report: Path) -> tuple[list[dict], list[str]]:
+    """(the claims of a report's claims.json, its substrates)."""
     try:
         results = json.loads(_read(report / "claims.json", "report file"))
-        substrates = list(results[0]["substrates"])
+        return results, list(results[0]["substrates"])
     except (ValueError, LookupError, TypeError, AttributeError):
         raise UsageError(f"'{report / 'claims.json'}' is not the claims.json of a validation "
                          f"report (physswarm validate --out DIR)") from None
+
+
+def _against(results: list[dict], before: list[dict], substrates: list[str]) -> str:
+    """Each claim's verdict and first-sample median, earlier and now, per substrate both
+    reports have, with the ratio now / earlier of the medians (or their difference) and its
+    95% bootstrap interval over the seeds."""
+    from physswarm.analysis.verdicts import compare
+
+    earlier = {r["id"]: r for r in before}
+    shared = [s for s in substrates if s in before[0]["substrates"]]
+    rows = []
+    for r in results:
+        if r["id"] not in earlier:
+            continue
+        for s in shared:
+            now, then = r["substrates"][s], earlier[r["id"]]["substrates"][s]
+            a, b = (np.asarray(x["samples"][0].get("values", []), float) for x in (now, then))
+            change = ""
+            if a.size and b.size:
+                effect, estimate, low, high, _ = compare(a, b)
+                change = (f"{'x ' if effect == 'median ratio' else '+'}{estimate:.3g} "
+                          f"[{low:.3g}, {high:.3g}]")
+            rows.append((f"{r['source']}: {r['text']}", s, then["verdict"]["verdict"],
+                         now["verdict"]["verdict"], _median_list(then["samples"][:1]),
+                         _median_list(now["samples"][:1]), change))
+    header = ("claim", "substrate", "verdict before", "verdict now", "first sample before",
+              "now", "now / before (or now - before) [95%]")
+    return "## Against the earlier report\n\n" + table(header, rows)
+
+
+def battery_page(report: Path, before: Path | None = None) -> str:
+    results, substrates = _claims(report)
+    against = "" if before is None else "\n" + _against(results, _claims(before)[0], substrates)
     record = {}
     if (report / "provenance.json").is_file():
         record = json.loads(_read(report / "provenance.json", "report file"))
@@ -126,7 +162,7 @@ def battery_page(report: Path) -> str:
             f"{' and '.join(substrates)} by `physswarm validate` (95% intervals; how a verdict "
             f"is reached: [Validating the paper](../tutorials/validate.md)). Medians are per "
             f"sample, in the claim's order.\n\n" + _counts(results, substrates) + "\n"
-            + table(tuple(header), battery_rows(results, substrates))
+            + table(tuple(header), battery_rows(results, substrates)) + against
             + provenance(f"the report folder `{report.name}/` (`claims.json`)",
                          measured or [("the battery's command", "not recorded in the folder")]))
 
