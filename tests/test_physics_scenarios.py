@@ -1,7 +1,7 @@
 """The paper's scenarios on the physics substrate: statistical checks over five seeds.
 
 Sizes and step limits are reduced where a full run would make the suite slow (each test says
-how); the full-size figures are measured by ``tests/benchmarks/bench_physics.py`` and reported.
+how); the full-size figures are measured by ``python -m physswarm.substrates.physics.benchmark`` and reported.
 """
 
 from __future__ import annotations
