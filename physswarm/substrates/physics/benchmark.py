@@ -58,11 +58,19 @@ def _timed(owner, name: str, clock: dict, bucket: str) -> None:
     setattr(owner, name, wrapper)
 
 
-def _substrate(world, layout=None):
+#: Not a world key: ``--set spatial_hash=CELL`` has Chipmunk index the shapes in a spatial hash
+#: of that cell size (diameters) instead of its default bounding-box tree.
+SPATIAL_HASH = "spatial_hash="
+
+
+def _substrate(world, layout=None, hash_cell: float | None = None):
     from physswarm.controllers.turing import TuringController
     from physswarm.substrates.physics.substrate import PhysicsSubstrate
     rng = np.random.default_rng(0)
-    return PhysicsSubstrate(world, TuringController(world.params), rng, layout=layout), rng
+    sub = PhysicsSubstrate(world, TuringController(world.params), rng, layout=layout)
+    if hash_cell is not None:
+        sub.space.use_spatial_hash(hash_cell, 10 * sub.n_modules)
+    return sub, rng
 
 
 def _time_steps(sub, rng, warm: int, steps: int, clock: dict, bare: bool) -> dict:
@@ -90,25 +98,27 @@ def _time_steps(sub, rng, warm: int, steps: int, clock: dict, bare: bool) -> dic
     return result
 
 
-def world_case(name: str) -> dict:
-    """ms per control step (total, pymunk) of a bundled world."""
+def world_case(name: str, sets: list[str]) -> dict:
+    """ms per control step (total, pymunk) of a bundled world, with the world keys `sets`."""
     from physswarm.scenario import world as worlds
     world_name, overrides, warm, steps = WORLDS[name]
-    sub, rng = _substrate(worlds.load(world_name, list(overrides)))
+    sets, cell = _hash_cell(sets)
+    sub, rng = _substrate(worlds.load(world_name, [*overrides, *sets]), hash_cell=cell)
     return _time_steps(sub, rng, warm, steps, defaultdict(float), bare=False)
 
 
-def cluster_case(n: int) -> dict:
+def cluster_case(n: int, sets: list[str]) -> dict:
     """ms per control step of a hex cluster of n, with the overhead split and bare stepping."""
     from physswarm.core.metrics import compact_cells
     from physswarm.scenario import world as worlds
-    world = worlds.load("aggregate", ["width=300", "height=300", "r=3"])
+    sets, cell = _hash_cell(sets)
+    world = worlds.load("aggregate", ["width=300", "height=300", "r=3", *sets])
     centre = np.array([150.0, 130.0 - 130.0 % (np.sqrt(3) / 2)])
     layout = (compact_cells(n) + centre, np.ones(n, bool))
     steps = CLUSTER_STEPS.get(n, max(2, 20000 // n))
-    sub, rng = _substrate(world, layout)
+    sub, rng = _substrate(world, layout, cell)
     plain = _time_steps(sub, rng, 1, steps, defaultdict(float), bare=True)
-    sub, rng = _substrate(world, layout)
+    sub, rng = _substrate(world, layout, cell)
     clock = defaultdict(float)
     for bucket, names in BUCKETS.items():
         for name in names:
@@ -121,16 +131,22 @@ def cluster_case(n: int) -> dict:
     return {**plain, **parts}
 
 
-def measure(case: str) -> dict:
-    """One case, by its name: a world's name or a cluster size."""
-    return cluster_case(int(case)) if case.isdigit() else world_case(case)
+def _hash_cell(sets: list[str]) -> tuple[list[str], float | None]:
+    """(the world keys of `sets`, the spatial hash's cell if one is asked for)."""
+    cells = [float(s[len(SPATIAL_HASH):]) for s in sets if s.startswith(SPATIAL_HASH)]
+    return [s for s in sets if not s.startswith(SPATIAL_HASH)], (cells[-1] if cells else None)
 
 
-def _in(python: str, case: str) -> dict:
+def measure(case: str, sets: list[str] = ()) -> dict:
+    """One case, by its name (a world's name or a cluster size), with the world keys `sets`."""
+    return cluster_case(int(case), list(sets)) if case.isdigit() else world_case(case, list(sets))
+
+
+def _in(python: str, case: str, sets: list[str]) -> dict:
     """`case` measured in a fresh process of `python`, run from a scratch folder so that the
     checkout the interpreter has installed is the one imported."""
     with tempfile.TemporaryDirectory() as scratch:
-        done = subprocess.run([python, "-c", CHILD, __file__, case], cwd=scratch,
+        done = subprocess.run([python, "-c", CHILD, __file__, case, *sets], cwd=scratch,
                               capture_output=True, text=True)
     if done.returncode:
         raise SystemExit(f"{python}, case {case}: {done.stderr.strip().splitlines()[-1]}")
@@ -140,7 +156,8 @@ def _in(python: str, case: str) -> dict:
 #: What a measuring process runs: this file's `measure` (imported by path, so that an older
 #: checkout without this module is measured by the same code).
 CHILD = ("import json, runpy, sys; "
-         "m = runpy.run_path(sys.argv[1]); print(json.dumps(m['measure'](sys.argv[2])))")
+         "m = runpy.run_path(sys.argv[1]); "
+         "print(json.dumps(m['measure'](sys.argv[2], sys.argv[3:])))")
 
 
 def main() -> None:
@@ -152,6 +169,10 @@ def main() -> None:
                         "interpreter; the fastest is kept (default 3)")
     parser.add_argument("--against", metavar="PYTHON",
                         help="another interpreter (a venv of another checkout) to compare with")
+    parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                        help="a world key for every case (both interpreters), e.g. "
+                             "solver_iterations=10; spatial_hash=CELL indexes the shapes in "
+                             "Chipmunk's spatial hash instead of its tree")
     args = parser.parse_args()
     print(f"{'case':>10} {'modules':>7} {'total':>8} {'pymunk':>8} {'overhead':>8} {'view':>6} "
           f"{'ctrl':>6} {'joints':>6} {'other':>6} {'bare':>8}"
@@ -160,8 +181,8 @@ def main() -> None:
         new = old = None
         for _ in range(args.repeats):  # in turns, so that both see the same machine
             if args.against:
-                old = _keep(old, _in(args.against, case))
-            new = _keep(new, _in(sys.executable, case))
+                old = _keep(old, _in(args.against, case, args.set))
+            new = _keep(new, _in(sys.executable, case, args.set))
         print(_row(case, new, old), flush=True)
 
 
