@@ -51,10 +51,10 @@ class Drive:
 
 
 @numba.njit(cache=True)
-def _thrust(target, position, velocity, final, thrust, reach):
-    """The motor's thrust towards `target`; where `final` is False the target is a waypoint to
-    pass through at full thrust, not a place to stop at."""
-    ox, oy = target[0] - position[0], target[1] - position[1]
+def _thrust(tx, ty, position, velocity, final, thrust, reach):
+    """The motor's thrust (x, y) towards the target (tx, ty); where `final` is False the target
+    is a waypoint to pass through at full thrust, not a place to stop at."""
+    ox, oy = tx - position[0], ty - position[1]
     dist = np.sqrt(ox * ox + oy * oy)
     if final and dist < reach:
         gain = thrust / reach
@@ -63,7 +63,7 @@ def _thrust(target, position, velocity, final, thrust, reach):
     else:
         fx, fy = thrust * ox / max(dist, 1e-12), thrust * oy / max(dist, 1e-12)
     scale = min(1.0, thrust / max(np.sqrt(fx * fx + fy * fy), 1e-12))
-    return np.array([fx * scale, fy * scale])
+    return fx * scale, fy * scale
 
 
 class Moves:
@@ -139,12 +139,13 @@ def _advance(moving, anchor, flank, between, goal, home, returning, elapsed, pos
     force[:] = 0.0
     reach = BRAKE_RANGE * contact
     thrusting = False
-    for k in range(walkers.size):
+    for k in range(walkers.size):  # scalars: a thousand walkers allocate nothing
         i = walkers[k]
-        target = walk_target[i].copy()
+        tx, ty = walk_target[i, 0], walk_target[i, 1]
         if walk_pivot[i] >= 0:
-            target += positions[walk_pivot[i]]
-        force[i] = _thrust(target, positions[i], velocities[i], True, thrust, reach)
+            tx, ty = tx + positions[walk_pivot[i], 0], ty + positions[walk_pivot[i], 1]
+        force[i, 0], force[i, 1] = _thrust(tx, ty, positions[i], velocities[i], True, thrust,
+                                           reach)
         thrusting = True
     arrived = 0
     there = np.zeros(moving.size, dtype=np.bool_)
@@ -180,7 +181,8 @@ def _advance(moving, anchor, flank, between, goal, home, returning, elapsed, pos
                 lead = ARC_LEAD if lead > 0 else -ARC_LEAD
                 final = False
                 waypoint = held + contact * np.array([np.cos(now + lead), np.sin(now + lead)])
-        force[i] = _thrust(waypoint, positions[i], velocities[i], final, thrust, reach)
+        force[i, 0], force[i, 1] = _thrust(waypoint[0], waypoint[1], positions[i],
+                                           velocities[i], final, thrust, reach)
         thrusting = True
     return np.flatnonzero(there) if arrived else np.zeros(0, dtype=np.int64), completed, \
         abandoned, thrusting

@@ -242,16 +242,17 @@ def _slots(grid: Grid, positions: np.ndarray, angles: np.ndarray, active: np.nda
     mod, fc = np.nonzero(~occupied)
     own, out = positions[mod], face_dir[mod, fc]
     piv, flk = pivot[mod, fc], flank[mod, fc]
-    flanked = flk >= 0
-    single = (piv >= 0) & ~flanked
-    # touching the module and its pivot: the intersection on the face's side
-    around = far_intersection(own, positions[np.maximum(piv, 0)], own - 2 * geo.contact * out,
-                               geo.contact)
+    flanked = np.flatnonzero(flk >= 0)
+    single = np.flatnonzero((piv >= 0) & (flk < 0))
+    empty_slots = slots[mod, fc]  # a face with no neighbour beside it: straight out
+    # touching the module and its pivot: the intersection on the face's side (computed for
+    # those faces alone: most empty faces, a lone or dormant module's, have no pivot)
+    empty_slots[single] = far_intersection(own[single], positions[piv[single]],
+                                           own[single] - 2 * geo.contact * out[single],
+                                           geo.contact)
     # touching both flankers, on the side away from the module
-    beside = far_intersection(positions[np.maximum(piv, 0)], positions[np.maximum(flk, 0)], own,
-                               geo.contact)
-    empty_slots = np.where(single[:, None], around,
-                           np.where(flanked[:, None], beside, slots[mod, fc]))
+    empty_slots[flanked] = far_intersection(positions[piv[flanked]], positions[flk[flanked]],
+                                            own[flanked], geo.contact)
     empty_slots, fits, anchor_of = fit_slots(grid, mod, own, empty_slots, piv, flk, active[mod],
                                              geo)
     slots[mod, fc] = empty_slots
