@@ -46,9 +46,7 @@ class Bonds:
         """Latch the given module pairs (any order; pairs already bonded are skipped)."""
         if len(pairs) == 0:
             return
-        pairs = np.sort(np.asarray(pairs, dtype=np.int64), axis=1)
-        keys = np.unique(pairs[:, 0] * self.n + pairs[:, 1])
-        keys = keys[~member(keys, self.keys)]
+        keys = _new_keys(np.asarray(pairs, dtype=np.int64), self.n, self.keys)
         if keys.size == 0:
             return
         new = np.stack([keys // self.n, keys % self.n], axis=1)
@@ -111,3 +109,20 @@ def stretched_beyond(pairs, positions, squared_limit):
         dy = positions[pairs[k, 0], 1] - positions[pairs[k, 1], 1]
         over[k] = dx * dx + dy * dy > squared_limit
     return over
+
+
+@numba.njit(cache=True)
+def _new_keys(pairs, n, keys):
+    """The sorted, distinct keys min * n + max of `pairs` that the sorted `keys` lack: what
+    `Bonds.add` latches (called at every arrival, mostly with nothing new)."""
+    found = np.empty(pairs.shape[0], dtype=np.int64)
+    count = 0
+    for k in range(pairs.shape[0]):
+        a, b = pairs[k, 0], pairs[k, 1]
+        key = min(a, b) * n + max(a, b)
+        at = np.searchsorted(keys, key)
+        if at < keys.size and keys[at] == key:
+            continue
+        found[count] = key
+        count += 1
+    return np.unique(found[:count])
