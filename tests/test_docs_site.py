@@ -14,6 +14,7 @@ import pytest
 
 import browser
 from physswarm.cli.main import main
+from physswarm.core.bundled import bundled
 
 ROOT = Path(__file__).parent.parent
 
@@ -52,7 +53,7 @@ def test_every_page_renders_with_every_image_loaded_and_every_video_playing(site
         assert all(i["ok"] for i in shown["images"]), (page, shown["images"])
         assert all(v["readyState"] >= 2 for v in shown["videos"]), (page, shown["videos"])
     assert any(i["src"].endswith("light.webp") for i in found["index.html"]["images"])
-    assert len(found["gallery/index.html"]["videos"]) == 7  # every bundled world
+    assert len(found["gallery/index.html"]["videos"]) == len(bundled("worlds"))  # every one
     assert sum(len(s["images"]) for s in found.values()) >= 12  # robustness curves, frames
 
 

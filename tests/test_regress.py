@@ -389,7 +389,7 @@ def test_bad_input_is_one_line_and_exit_status_2(args, problem, tmp_path, monkey
 
 @pytest.mark.parametrize("entry, problem", [
     ('bogus = 1', "scenario 'small-aggregate', key 'bogus': unknown key"),
-    ('set = { R = 99 }', "scenario 'small-aggregate', key 'set': world key 'R' = 99"),
+    ('set = { R = 999 }', "scenario 'small-aggregate', key 'set': world key 'R' = 999"),
     ('metrics = [{ metric = "speed", worse = "higher" }]', "key 'metric': 'speed' is not"),
     ('metrics = [{ metric = "active@end", worse = "up" }]', "key 'worse' = 'up': must be one of"),
     ('metrics = [{ metric = "active@end", worse = "lower", tolerance = -1 }]', "key 'tolerance'"),

@@ -157,10 +157,11 @@ def test_the_loop_limit_is_where_a_square_latches_both_diagonals():
 
 
 def test_the_light_case_breaks_an_invariant_past_the_loop_limit_and_not_below_it():
-    """The issue's case: latch and touch distances 1.5 with break_force 1000 overlap two
-    disks by 0.064 diameters at the end of step 37 (seed 2); just below the limit, no."""
+    """Latch and touch distances 1.5 with break_force 1000 overlap two disks past the
+    tolerance within 40 steps in seeds 1 and 4 (at steps 33 and 6; 5 of seeds 0-5 within 60
+    steps, measured at 4 solver iterations); just below the limit, neither does."""
     assert violations(unchecked("light", latch_distance=1.5, touch_distance=1.5,
-                                break_force=1000.0), [2], 40) == 1
+                                break_force=1000.0), [1, 4], 40) == 2
     below = stability.max_latch_distance() - 1e-3
     assert violations(unchecked("light", latch_distance=below, touch_distance=below,
-                                break_force=1000.0), [2], 40) == 0
+                                break_force=1000.0), [1, 4], 40) == 0

@@ -240,9 +240,6 @@ def comparison_page(comparison: compare.Comparison, command: str, out: Path) -> 
         light="steps_to_light" in {r.metric for r in comparison.rows},
         names=dict(zip(comparison.labels, comparison.controllers)))
     write_atomic(out / "index.html", page)
-    # what the page's provenance shows, for the documentation's results page (`physswarm docs battery`)
-    write_atomic(out / PROVENANCE, json.dumps({**record, "version": physswarm.__version__,
-                                               "code": code}, indent=2) + "\n")
     return out / "index.html"
 
 
