@@ -63,6 +63,7 @@ nav:
       - How the lattice runs its moves: explanation/lattice-moves.md
       - The continuous substrate: explanation/continuous-substrate.md
       - Stability limits and invariants: explanation/stability.md
+      - Which physics settings the results need: explanation/physics-settings.md
       - The published program and its twin: explanation/program-twin.md
       - The hardware model: explanation/hardware.md
       - The run store's keys: explanation/run-store.md
