@@ -20,10 +20,11 @@ from pathlib import Path
 
 import numpy as np
 
+from physswarm.analysis.verdicts import FAILS, HOLDS, INCONCLUSIVE, compare
 from physswarm.cli.common import UsageError
 from physswarm.cli.docs_reference import table
 
-VERDICTS = ("holds", "fails", "inconclusive")
+VERDICTS = (HOLDS, FAILS, INCONCLUSIVE)
 
 
 # --- provenance ------------------------------------------------------------------------------
@@ -123,8 +124,6 @@ def _against(results: list[dict], before: list[dict], substrates: list[str]) -> 
     """Each claim's verdict and first-sample median, earlier and now, per substrate both
     reports have, with the ratio now / earlier of the medians (or their difference) and its
     95% bootstrap interval over the seeds."""
-    from physswarm.analysis.verdicts import compare
-
     earlier = {r["id"]: r for r in before}
     shared = [s for s in substrates if s in before[0]["substrates"]]
     rows = []

@@ -31,7 +31,7 @@ KEYS: dict[str, Key] = {
     # with one solver pass a bonded pair in contact (two constraints on one line) was found
     # overlapping beyond the invariants' 5% at the end of a step (2 of 12 seeds of a small
     # cluster, none with 2 passes or more): found by tests/test_properties.py. The results
-    # need no more than a few (the README's performance section measures 3 to 20), and each
+    # need no more than a few (docs/explanation/physics-settings.md measures 3 to 20), and each
     # pass costs a share of Pymunk's step, so the default is twice the least that holds
     "solver_iterations": Key(int, 4, "integer 2..200", lambda v: 2 <= v <= 200,
                              "Pymunk solver iterations per substep"),

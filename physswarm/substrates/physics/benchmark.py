@@ -28,14 +28,9 @@ from collections import defaultdict
 
 import numpy as np
 
-#: World cases: (world, overrides, warm-up steps, timed steps).
-WORLDS = {
-    "light": ("light", (), 20, 60),
-    "wall_gap5": ("wall_gap5", (), 20, 60),
-    "growth": ("growth", (), 5, 15),
-    "reticulate": ("reticulate", (), 3, 8),
-    "large": ("large", (), 1, 3),
-}
+#: World cases: bundled world -> (warm-up steps, timed steps).
+WORLDS = {"light": (20, 60), "wall_gap5": (20, 60), "growth": (5, 15), "reticulate": (3, 8),
+          "large": (1, 3)}
 #: Timed control steps of a cluster of N.
 CLUSTER_STEPS = {100: 100, 1000: 20, 3000: 8, 10000: 3}
 #: Overhead buckets of the split: substrate methods whose time goes to each.
@@ -91,8 +86,7 @@ def _time_steps(sub, rng, warm: int, steps: int, clock: dict, bare: bool) -> dic
                 bare_step(sub.params.dt)
             bare_total += time.perf_counter() - start
     result = {k: 1e3 * v / steps for k, v in clock.items()}
-    result.update(total=1e3 * total / steps, modules=int(sub.n_modules),
-                  active=int(sub.active.sum()))
+    result.update(total=1e3 * total / steps, modules=int(sub.n_modules))
     if bare:
         result["bare"] = 1e3 * bare_total / steps
     return result
@@ -101,9 +95,9 @@ def _time_steps(sub, rng, warm: int, steps: int, clock: dict, bare: bool) -> dic
 def world_case(name: str, sets: list[str]) -> dict:
     """ms per control step (total, pymunk) of a bundled world, with the world keys `sets`."""
     from physswarm.scenario import world as worlds
-    world_name, overrides, warm, steps = WORLDS[name]
+    warm, steps = WORLDS[name]
     sets, cell = _hash_cell(sets)
-    sub, rng = _substrate(worlds.load(world_name, [*overrides, *sets]), hash_cell=cell)
+    sub, rng = _substrate(worlds.load(name, sets), hash_cell=cell)
     return _time_steps(sub, rng, warm, steps, defaultdict(float), bare=False)
 
 

@@ -147,7 +147,6 @@ def _advance(moving, anchor, flank, between, goal, home, returning, elapsed, pos
         force[i, 0], force[i, 1] = _thrust(tx, ty, positions[i], velocities[i], True, thrust,
                                            reach)
         thrusting = True
-    arrived = 0
     there = np.zeros(moving.size, dtype=np.bool_)
     completed = abandoned = 0
     for i in range(moving.size):
@@ -164,7 +163,6 @@ def _advance(moving, anchor, flank, between, goal, home, returning, elapsed, pos
         speed = np.sqrt(velocities[i, 0] ** 2 + velocities[i, 1] ** 2)
         if np.sqrt(off[0] ** 2 + off[1] ** 2) < ARRIVAL * contact and speed < SETTLED * thrust:
             there[i] = True
-            arrived += 1
             completed += not returning[i]
             continue
         elapsed[i] += 1
@@ -184,5 +182,4 @@ def _advance(moving, anchor, flank, between, goal, home, returning, elapsed, pos
         force[i, 0], force[i, 1] = _thrust(waypoint[0], waypoint[1], positions[i],
                                            velocities[i], final, thrust, reach)
         thrusting = True
-    return np.flatnonzero(there) if arrived else np.zeros(0, dtype=np.int64), completed, \
-        abandoned, thrusting
+    return np.flatnonzero(there), completed, abandoned, thrusting
