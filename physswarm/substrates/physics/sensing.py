@@ -137,17 +137,65 @@ def walled(points: np.ndarray, geo: Geometry) -> np.ndarray:
     return outside | (rect_distance(points, geo.walls) < r)
 
 
-def far_intersection(a: np.ndarray, b: np.ndarray, away: np.ndarray, c: float) -> np.ndarray:
+@numba.njit(cache=True)
+def far_intersection(ax, ay, bx, by, awayx, awayy, c):
     """Point at distance c from both a and b (on the side away from `away`); where a and b are
     more than 2c apart, the nearest such point: their midpoint."""
-    mid = 0.5 * (a + b)
-    ab = b - a
-    half = 0.5 * np.linalg.norm(ab, axis=-1, keepdims=True)
-    normal = np.stack([-ab[..., 1], ab[..., 0]], axis=-1) / np.maximum(2 * half, 1e-12)
-    height = np.sqrt(np.maximum(c * c - half * half, 0.0))
-    side = np.sign(((mid - away) * normal).sum(axis=-1, keepdims=True))
-    side = np.where(side == 0, 1.0, side)
-    return mid + side * height * normal
+    midx, midy = 0.5 * (ax + bx), 0.5 * (ay + by)
+    abx, aby = bx - ax, by - ay
+    half = 0.5 * np.sqrt(abx * abx + aby * aby)
+    length = max(2 * half, 1e-12)
+    normalx, normaly = -aby / length, abx / length
+    height = np.sqrt(max(c * c - half * half, 0.0))
+    side = np.sign((midx - awayx) * normalx + (midy - awayy) * normaly)
+    if side == 0:
+        side = 1.0
+    return midx + side * height * normalx, midy + side * height * normaly
+
+
+@numba.njit(cache=True)
+def empty_face_slots(positions, face_dir, neighbour, contact):
+    """The slots of the empty faces (see the module's docstring), one row per empty face in
+    row-major order: (module, face, slot (m, 2), pivot, flanker), with every face's pivot (the
+    neighbour on face k-1, else on face k+1; -1) and flanker (the one on face k+1 when both
+    are occupied; -1). `face_dir` (n, 6, 2) are the faces' directions. One compiled
+    pass: a sensing builds these for every module."""
+    n = neighbour.shape[0]
+    pivot = np.full((n, 6), -1, dtype=np.int64)
+    flank = np.full((n, 6), -1, dtype=np.int64)
+    m = 0
+    for i in range(n):
+        for k in range(6):
+            left, right = neighbour[i, (k + 5) % 6], neighbour[i, (k + 1) % 6]
+            pivot[i, k] = left if left >= 0 else right
+            if left >= 0 and right >= 0:
+                flank[i, k] = right
+            m += neighbour[i, k] < 0
+    mod, face = np.empty(m, dtype=np.int64), np.empty(m, dtype=np.int64)
+    piv, flk = np.empty(m, dtype=np.int64), np.empty(m, dtype=np.int64)
+    out = np.empty((m, 2))
+    q = 0
+    for i in range(n):
+        x, y = positions[i, 0], positions[i, 1]
+        for k in range(6):
+            if neighbour[i, k] >= 0:
+                continue
+            a, b = pivot[i, k], flank[i, k]
+            mod[q], face[q], piv[q], flk[q] = i, k, a, b
+            if b >= 0:  # touching both flankers, on the side away from the module
+                out[q, 0], out[q, 1] = far_intersection(positions[a, 0], positions[a, 1],
+                                                        positions[b, 0], positions[b, 1],
+                                                        x, y, contact)
+            elif a >= 0:  # touching the module and its pivot, on the face's side
+                back = 2 * contact
+                out[q, 0], out[q, 1] = far_intersection(
+                    x, y, positions[a, 0], positions[a, 1], x - back * face_dir[i, k, 0],
+                    y - back * face_dir[i, k, 1], contact)
+            else:  # no neighbour beside the face: straight out
+                out[q, 0] = x + contact * face_dir[i, k, 0]
+                out[q, 1] = y + contact * face_dir[i, k, 1]
+            q += 1
+    return mod, face, out, piv, flk, pivot, flank
 
 
 def fit_slots(grid: Grid, mod: np.ndarray, own: np.ndarray, slots: np.ndarray,
@@ -232,27 +280,12 @@ def _slots(grid: Grid, positions: np.ndarray, angles: np.ndarray, active: np.nda
     """Each face's slot (an occupied face's slot is its neighbour's place), pivot, flanker
     and anchor, and which empty faces have their slot in a wall or too crowded to fit."""
     n = len(positions)
-    occupied = neighbour >= 0
     face_angle = angles[:, None] + np.arange(FACES)[None, :] * SECTOR
     face_dir = np.stack([np.cos(face_angle), np.sin(face_angle)], axis=-1)  # (n, 6, 2)
     slots = positions[:, None, :] + geo.contact * face_dir
-    left, right = np.roll(neighbour, 1, axis=1), np.roll(neighbour, -1, axis=1)  # faces k-1, k+1
-    pivot = np.where(left >= 0, left, right)
-    flank = np.where((left >= 0) & (right >= 0), right, -1)
-    mod, fc = np.nonzero(~occupied)
-    own, out = positions[mod], face_dir[mod, fc]
-    piv, flk = pivot[mod, fc], flank[mod, fc]
-    flanked = np.flatnonzero(flk >= 0)
-    single = np.flatnonzero((piv >= 0) & (flk < 0))
-    empty_slots = slots[mod, fc]  # a face with no neighbour beside it: straight out
-    # touching the module and its pivot: the intersection on the face's side (computed for
-    # those faces alone: most empty faces, a lone or dormant module's, have no pivot)
-    empty_slots[single] = far_intersection(own[single], positions[piv[single]],
-                                           own[single] - 2 * geo.contact * out[single],
-                                           geo.contact)
-    # touching both flankers, on the side away from the module
-    empty_slots[flanked] = far_intersection(positions[piv[flanked]], positions[flk[flanked]],
-                                            own[flanked], geo.contact)
+    mod, fc, empty_slots, piv, flk, pivot, flank = empty_face_slots(positions, face_dir,
+                                                                     neighbour, geo.contact)
+    own = positions[mod]
     empty_slots, fits, anchor_of = fit_slots(grid, mod, own, empty_slots, piv, flk, active[mod],
                                              geo)
     slots[mod, fc] = empty_slots
