@@ -29,7 +29,7 @@ from physswarm.batch.store import Store
 from physswarm.core import registry
 from physswarm.core.contract import PerfectChannel
 from physswarm.core.geometry import NEXT_FACE, HexGrid
-from physswarm.core.view import FaceView, routed_view
+from physswarm.core.view import FaceView, Memory, routed_view
 
 
 def controller_name(controller) -> str | None:
@@ -181,8 +181,10 @@ class _Locality:
         self.light = rng.integers(0, 3, n).astype(np.int8)
         self.rank = rng.permutation(n)
 
-    def view(self, at: _Arrangement, cells: np.ndarray) -> FaceView:
-        """The lattice view of the modules on `cells`, as a substrate builds it."""
+    def view(self, at: _Arrangement, cells: np.ndarray, memory: Memory | None = None
+             ) -> FaceView:
+        """The lattice view of the modules on `cells`, as a substrate builds it (with their
+        `memory`, by routing label)."""
         around = self.grid.neighbours[cells]
         there = at.state[around]
         active = there == ACTIVE
@@ -191,7 +193,7 @@ class _Locality:
         broadcast[at.label[modules]] = self.potential[at.ident[modules]]
         own = at.ident[cells]
         return routed_view(at.label[cells], np.where(active, at.label[around], -1),
-                           self.rank[own], broadcast, blocked=(there == WALL) | (there == DORMANT),
+                           self.rank[own], broadcast, memory, blocked=(there == WALL) | (there == DORMANT),
                            wall=there == WALL, linked=active & active[:, NEXT_FACE],
                            light_dir=self.light_dir[own], light=self.light[own])
 
@@ -200,17 +202,22 @@ class _Locality:
                                for m in at.ident[cells]], f"controller '{self.name}': {method}")
 
     def decisions(self, at: _Arrangement) -> dict[str, dict[int, object]]:
-        """Every method's decision, by module identity."""
+        """Every method's decision, by module identity. A controller that keeps a memory
+        starts with an empty one, which its calls fill in this order (the moves read what the
+        potentials kept)."""
         ctl, channel = self.cls(self.params), PerfectChannel()
+        memory = Memory.of_controller(ctl, int((at.label >= 0).sum()))
         active, dormant = at.cells(ACTIVE), at.cells(DORMANT)
         act, dorm = at.ident[active], at.ident[dormant]
         own = self.potential[act]
         answers = {
-            "potentials": (act, ctl.potentials(self.view(at, active), channel,
+            "potentials": (act, ctl.potentials(self.view(at, active, memory), channel,
                                                self.draws(active, at, "potentials"))),
-            "moves": (act, ctl.moves(self.view(at, active), channel, own, self.noise[act])),
-            "revives": (dorm, ctl.revives(self.view(at, dormant))),
-            "dormant_steps": (dorm, ctl.dormant_steps(self.view(at, dormant), self.pick[dorm])),
+            "moves": (act, ctl.moves(self.view(at, active, memory), channel, own,
+                                     self.noise[act])),
+            "revives": (dorm, ctl.revives(self.view(at, dormant, memory))),
+            "dormant_steps": (dorm, ctl.dormant_steps(self.view(at, dormant, memory),
+                                                      self.pick[dorm])),
             "goes_dormant": (act, ctl.goes_dormant(own, self.draws(active, at, "goes_dormant"))),
         }
         return {method: dict(zip(who.tolist(), np.asarray(out).tolist()))

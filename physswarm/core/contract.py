@@ -147,7 +147,10 @@ class Controller(Protocol):
     numba function (see `physswarm.controllers.turing.CompiledMoves`), which the lattice then
     calls from its own compiled loop; it must answer as `moves` does. And ``idle_potential``:
     the potential of a module that takes no part in a step's exchange (dormant), 0.0 if not
-    given.
+    given. And ``MEMORY_WORDS``: how many integers each module keeps from one call to the
+    next (0 if not given); the substrate then hands each view's rows their own memory
+    (`physswarm.core.view.RowMemory`, ``view.memory``), which the controller reads and
+    writes.
     """
 
     name: str
@@ -346,6 +349,7 @@ class CheckedController:
         self.name, self.KEYS = getattr(controller, "name", label), controller.KEYS
         self.noise_columns: int | None = None  # of the first draw_move_noise: every one's
         self.idle_potential = float(getattr(controller, "idle_potential", 0.0))
+        self.MEMORY_WORDS = int(getattr(controller, "MEMORY_WORDS", 0))
 
     @classmethod
     def build(cls, controller_class: type, params: dict, label: str) -> "CheckedController":

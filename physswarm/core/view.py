@@ -91,6 +91,8 @@ class FaceView:
     light_dots: (n, 6) or None: the light direction's dot product with each face as the
                module's own sensors give it, when a substrate models sensors that are not
                exact (the program's lattice); None: computed from light_dir.
+    memory:    the rows' own `RowMemory`, for a controller that declares ``MEMORY_WORDS``
+               (None for one that does not).
     _routing:  the substrate's `Routing`, for the message channel only (not a controller's).
     """
 
@@ -101,6 +103,7 @@ class FaceView:
     light_dir: np.ndarray
     light: np.ndarray
     light_dots: np.ndarray | None = None
+    memory: "RowMemory | None" = field(default=None, repr=False, compare=False)
     _routing: Routing | None = field(default=None, repr=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -115,15 +118,60 @@ class FaceView:
         return int(self.occupied.shape[0])
 
 
-#: The face fields of a view (its arrays), all but the routing.
-FACE_FIELDS = tuple(f.name for f in fields(FaceView) if f.name != "_routing")
+#: The face fields of a view (its arrays), all but the memory and the routing.
+FACE_FIELDS = tuple(f.name for f in fields(FaceView) if f.name not in ("memory", "_routing"))
+
+
+class Memory:
+    """Each module's own memory: the ``MEMORY_WORDS`` integers per module that a controller
+    keeps from one call to the next, held by the substrate by module and handed to the
+    controller with every view, for the view's rows alone (`FaceView.memory`). A module reads
+    and writes only its own: memory is a module's state, not a message."""
+
+    def __init__(self, n_modules: int, words: int):
+        self._words = np.zeros((n_modules, words), dtype=np.int64)
+
+    @classmethod
+    def of_controller(cls, controller, n_modules: int) -> "Memory | None":
+        """The memory `controller` declares (its ``MEMORY_WORDS``), None if it keeps none."""
+        words = int(getattr(controller, "MEMORY_WORDS", 0))
+        return cls(n_modules, words) if words > 0 else None
+
+    def rows(self, modules: np.ndarray) -> "RowMemory":
+        return RowMemory(self._words, np.asarray(modules))
+
+
+class RowMemory:
+    """The memory of a view's rows, one row each: `read` gives a copy, `write` keeps new
+    values."""
+
+    __slots__ = ("_words", "_modules")
+
+    def __init__(self, words: np.ndarray, modules: np.ndarray):
+        self._words, self._modules = words, modules
+
+    def read(self) -> np.ndarray:
+        """(n, words) the rows' memory."""
+        return self._words[self._modules]
+
+    def write(self, values: np.ndarray) -> None:
+        """Keep `values` ((n, words), or (n,) for one word) as the rows' memory."""
+        self._words[self._modules] = np.asarray(values, dtype=np.int64).reshape(
+            len(self._modules), -1)
+
+
+def memory_rows(memory: Memory | None, modules: np.ndarray) -> RowMemory | None:
+    """The `RowMemory` of `modules` in a substrate's `memory` (None when there is none)."""
+    return None if memory is None else memory.rows(modules)
 
 
 def routed_view(rows: np.ndarray, neighbour: np.ndarray, scan_rank: np.ndarray,
-                broadcast: np.ndarray | None = None, **faces) -> FaceView:
+                broadcast: np.ndarray | None = None, memory: Memory | None = None,
+                **faces) -> FaceView:
     """How a substrate builds a view: `faces` are its face fields; a face is occupied where
     `neighbour` names a module (-1: none; `occupied` may be given, if it is already at
-    hand), and the routing goes with it."""
+    hand); the routing and the rows' memory (in the substrate's `memory`) go with it."""
     if "occupied" not in faces:
         faces["occupied"] = neighbour >= 0
-    return FaceView(**faces, _routing=Routing(rows, neighbour, scan_rank, broadcast))
+    return FaceView(**faces, memory=memory_rows(memory, rows),
+                    _routing=Routing(rows, neighbour, scan_rank, broadcast))

@@ -219,6 +219,7 @@ class HardwareController:
         self.inner, self.hardware = controller, hardware
         self.name, self.KEYS = controller.name, controller.KEYS
         self.idle_potential = float(getattr(controller, "idle_potential", 0.0))
+        self.MEMORY_WORDS = int(getattr(controller, "MEMORY_WORDS", 0))
 
     def dormant_steps(self, view: FaceView, pick: np.ndarray) -> np.ndarray:
         hw = self.hardware

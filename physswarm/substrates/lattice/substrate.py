@@ -26,7 +26,7 @@ from physswarm.core.contract import MessageChannel, PerfectChannel, control_step
 from physswarm.core.geometry import NEXT_FACE, HexGrid
 from physswarm.scenario.layout import start_cells
 from physswarm.core.snapshot import Scene, Snapshot
-from physswarm.core.view import LIGHT_LIT, LIGHT_NONE, LIGHT_SHADOWED, FaceView, routed_view
+from physswarm.core.view import LIGHT_LIT, LIGHT_NONE, LIGHT_SHADOWED, FaceView, Memory, routed_view
 from physswarm.scenario.world import World
 
 #: A module this close to the light source's centre is on its cell or one of the six around it.
@@ -229,6 +229,7 @@ class LatticeSubstrate:
         self.light_dir = np.zeros((n, 2))
         self.light_code = np.full(n, LIGHT_NONE, dtype=np.int8)
         self._blocking = np.zeros(grid.size, dtype=np.bool_)  # scratch for `settle`
+        self.memory = Memory.of_controller(controller, n)
         self.moved = 0
         self.source = world.cell_centre(*world.light_source) if world.light else None
         if self.source is not None:
@@ -261,6 +262,7 @@ class LatticeSubstrate:
             rows, np.where(active_there, there, -1),
             self._sweep_rank()[self.cell[rows]] if self.program_sweep else self.cell[rows],
             self.potential if broadcast is None else broadcast,
+            memory=self.memory,
             occupied=active_there,
             blocked=wall | ((there >= 0) & ~active_there),
             wall=wall,

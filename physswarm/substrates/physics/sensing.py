@@ -36,7 +36,8 @@ from physswarm.core import light as lightlib
 from physswarm.core.geometry import NEXT_FACE, SQRT3_2
 from physswarm.substrates.physics.motion import ARRIVAL
 from physswarm.substrates.physics.neighbours import Grid
-from physswarm.core.view import FACES, LIGHT_LIT, LIGHT_NONE, LIGHT_SHADOWED, FaceView, routed_view
+from physswarm.core.view import (FACES, LIGHT_LIT, LIGHT_NONE, LIGHT_SHADOWED, FaceView, Memory,
+                                  memory_rows, routed_view)
 
 SECTOR = np.pi / 3.0
 #: A slot fits if no other module centre is closer than this fraction of a contact distance.
@@ -331,9 +332,11 @@ def sense_light(source, positions: np.ndarray, angles: np.ndarray, rows: np.ndar
 
 
 def subview(view: FaceView, rows: np.ndarray, light_dir: np.ndarray, light: np.ndarray,
-            broadcast: np.ndarray) -> FaceView:
+            broadcast: np.ndarray, memory: Memory | None = None) -> FaceView:
     """The rows `rows` of a whole-swarm view (rows are module indices), with the light as
-    sensed (`light_dir`, `light`: every module's) and what the modules `broadcast`."""
+    sensed (`light_dir`, `light`: every module's), what the modules `broadcast` and their
+    `memory`."""
     return FaceView(occupied=view.occupied[rows], blocked=view.blocked[rows],
                     wall=view.wall[rows], linked=view.linked[rows], light_dir=light_dir[rows],
-                    light=light[rows], _routing=view._routing.take(rows, broadcast))
+                    light=light[rows], memory=memory_rows(memory, rows),
+                    _routing=view._routing.take(rows, broadcast))

@@ -37,6 +37,7 @@ from physswarm.substrates.physics.neighbours import Grid, pairs_near
 from physswarm.substrates.physics.sensing import Geometry, Sensed, sense, sense_light, subview
 from physswarm.substrates.physics.space import Bodies, arena_bounds, build_space
 from physswarm.core.snapshot import Scene, Snapshot
+from physswarm.core.view import Memory
 from physswarm.substrates.physics.stability import settle_substeps
 from physswarm.scenario.world import World
 
@@ -94,6 +95,7 @@ class PhysicsSubstrate:
         self.moved = 0  # moves started this step
         self._completed_before = 0  # moves completed before this step
         self.settle = settle_substeps(world.params)  # substeps without thrust ending a step
+        self.memory = Memory.of_controller(controller, n)
         self.source = world.cell_centre(*world.light_source) if world.light else None
         self.scene = Scene(size=world.extent, walls=walls,
                            light=None if self.source is None else tuple(self.source),
@@ -120,7 +122,7 @@ class PhysicsSubstrate:
         """The current face view of modules `rows` (with the light as last sensed); its channel
         reads the modules' potentials."""
         return subview(self.sensed.view, np.asarray(rows), self.light_dir, self.light_code,
-                       self.potential)
+                       self.potential, self.memory)
 
     # --- one control step ---------------------------------------------------------------------
 

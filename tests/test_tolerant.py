@@ -1,0 +1,68 @@
+"""The tolerant controller: a missed neighbour no longer lets a bridge go."""
+
+import numpy as np
+
+from physswarm.controllers.tolerant import TolerantController
+from physswarm.controllers.turing import TuringController
+from physswarm.core.contract import PerfectChannel
+from physswarm.core.view import Memory, routed_view
+
+#: World keys of both controllers, the random force off (the decision is the guard's alone).
+PARAMS = {key: spec.default for key, spec in TolerantController.KEYS.items()} | {"r": 0.0}
+
+
+def one_module(neighbour: list[int], memory: Memory | None):
+    """The view of module 0 with `neighbour` on its faces; module 1 broadcasts a potential
+    of 2, the others 1 (module 0's own), so that a move round module 1 has a positive force."""
+    nb = np.array([neighbour])
+    occupied = nb >= 0
+    return routed_view(np.array([0]), nb, np.array([0]), np.array([1.0, 2.0, 1.0, 1.0]), memory,
+                       blocked=np.zeros((1, 6), bool), wall=np.zeros((1, 6), bool),
+                       linked=occupied & np.roll(occupied, -1, axis=1),
+                       light_dir=np.zeros((1, 2)), light=np.zeros(1, np.int8))
+
+
+def decide(controller, views, noise) -> int:
+    """The controller's move on the last of `views`, after a potential on each before it."""
+    rng = np.random.default_rng(0)
+    for view in views[:-1]:
+        controller.potentials(view, PerfectChannel(), rng)
+    return int(controller.moves(views[-1], PerfectChannel(), np.ones(1), noise)[0])
+
+
+def test_a_missed_neighbour_lets_turing_break_a_bridge_and_tolerant_not():
+    bridge, missed = [1, -1, -1, 2, -1, -1], [1, -1, -1, -1, -1, -1]  # face 3 missed
+    noise = TuringController(PARAMS).draw_move_noise(np.random.default_rng(1), 1)
+    turing = TuringController(PARAMS)
+    assert decide(turing, [one_module(missed, None)], noise) in (1, 5)
+    assert decide(turing, [one_module(bridge, None)], noise) == -1  # the guard, told the truth
+    tolerant = TolerantController(PARAMS)
+    memory = Memory.of_controller(tolerant, 1)
+    assert decide(tolerant, [one_module(bridge, memory), one_module(missed, memory)], noise) == -1
+
+
+def test_a_neighbour_remembered_after_it_left_refuses_no_safe_move_it_cannot_merge_runs():
+    # faces 1 and 3 are two runs round face 2: only face 2 fills the gap. A neighbour once
+    # remembered on face 2 would join them into one run and allow faces 0 and 4: refused.
+    two_runs, stale = [-1, 1, -1, 2, -1, -1], [-1, 1, 3, 2, -1, -1]
+    for seed in range(10):
+        noise = TuringController(PARAMS).draw_move_noise(np.random.default_rng(seed), 1)
+        tolerant = TolerantController(PARAMS)
+        memory = Memory.of_controller(tolerant, 1)
+        face = decide(tolerant, [one_module(stale, memory), one_module(two_runs, memory)], noise)
+        assert face in (-1, 2)
+
+
+def test_with_recall_0_and_on_a_safe_spot_it_moves_as_the_paper_s_rule():
+    one_run = [1, 2, -1, -1, -1, -1]
+    moved = 0
+    for seed in range(10):
+        noise = TuringController(PARAMS).draw_move_noise(np.random.default_rng(seed), 1)
+        expected = decide(TuringController(PARAMS), [one_module(one_run, None)], noise)
+        moved += expected >= 0
+        for recall in (0, 1, 3):
+            tolerant = TolerantController(PARAMS | {"recall": recall})
+            memory = Memory.of_controller(tolerant, 1)
+            views = [one_module(one_run, memory), one_module(one_run, memory)]
+            assert decide(tolerant, views, noise) == expected
+    assert moved >= 3  # the paper's rule does move from this spot
