@@ -30,3 +30,37 @@ def test_a_module_that_cannot_move_stalls_for_the_whole_run(substrate):
     assert result.summary["modules_initial"] == 1
     assert [r["steps_since_move"] for r in result.rows] == list(range(21))
     assert result.summary["longest_stall"] == result.summary["steps_since_move_final"] == 20
+
+
+def _snapshot(active, failed, contacts) -> Snapshot:
+    n = len(active)
+    return Snapshot(step=0, positions=np.c_[np.arange(n, dtype=float), np.zeros(n)],
+                    angles=np.zeros(n), active=np.array(active, bool), potential=np.zeros(n),
+                    light=np.zeros(n, np.int8), contacts=np.array(contacts, int).reshape(-1, 2),
+                    failed=np.array(failed, bool))
+
+
+@pytest.mark.parametrize("active, failed, contacts, share", [
+    # six modules: a group of three and one of one; one dormant, one failed -> 3 of 5 left
+    ([1, 1, 1, 1, 0, 0], [0, 0, 0, 0, 0, 1], [[0, 1], [1, 2]], 3 / 5),
+    ([1, 1, 1], [0, 0, 0], [[0, 1], [1, 2]], 1.0),  # one group, nothing lost
+    ([0, 0], [0, 0], [], 0.0),  # every module dormant: no group, two left
+    ([0, 0], [1, 1], [], 0.0),  # every module failed: none left
+])
+def test_the_largest_group_share_counts_dormant_modules_as_lost_and_failed_ones_not(
+        active, failed, contacts, share):
+    scene = Scene(size=(10.0, 10.0), walls=np.zeros((0, 4)), light=None, reach_radius=1.05)
+    snap = _snapshot(active, failed, contacts)
+    assert metrics.largest_group_share(snap) == share
+    assert metrics.row(snap, scene)["largest_group_share"] == share
+    assert metrics.final(snap)["largest_group_share_final"] == share
+    assert metrics.holds({"largest_group_share_final": share}) == (share >= metrics.HOLDS_SHARE)
+
+
+def test_a_run_writes_the_share_as_its_last_column_and_in_its_summary():
+    result = run(worlds.load("light", ["R=2"]), "lattice", seed=0, steps=5, progress=False)
+    last = result.rows[-1]
+    assert list(last)[-1] == metrics.COLUMNS[-1] == "largest_group_share"
+    assert result.summary["largest_group_share_final"] == last["largest_group_share"]
+    left = last["active"] + last["dormant"]
+    assert last["largest_group_share"] == result.summary["largest_group_final"] / left

@@ -314,6 +314,15 @@ def test_digests_cover_blocks_of_steps_and_name_where_rows_differ():
     assert regress.block_steps(0) == (0, 100) and regress.block_steps(1) == (101, 200)
 
 
+def test_the_largest_group_share_leaves_the_recorded_digests_as_they_were():
+    """The share is computed from the other columns' state: a digest hashes the columns the
+    baselines were recorded with, so a baseline recorded before the column still checks."""
+    assert regress.DIGESTED == tuple(c for c in regress.COLUMNS if c != "largest_group_share")
+    rows = [{c: 0 for c in regress.COLUMNS} | {"step": s} for s in range(0, 101)]
+    shared = [r | {"largest_group_share": 0.5} for r in rows]
+    assert regress.run_digests(shared) == regress.run_digests(rows)
+
+
 # --- the exact mode, on a small suite recorded here ------------------------------------------
 
 SMALL_SUITE = """

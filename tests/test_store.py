@@ -553,3 +553,24 @@ time.sleep(60)
     finally:
         batch.kill()
         worker.kill()
+
+
+def test_a_stored_summary_without_a_field_the_analysis_reads_is_an_error_saying_so(tmp_path):
+    """A run stored before a summary field existed is never read as if it had it (its key
+    follows the metrics' code, so today's runs have other keys; one stored by hand under
+    today's key is refused)."""
+    from physswarm.batch import closure
+
+    modules = dict(closure.closure(closure._roots("turing", "lattice"))[0])
+    assert "physswarm.core.metrics" in modules  # the summary's code is in every run's key
+    store = Store(tmp_path / "store")
+    key = _keys(seeds=(0,), substrates=("lattice",))[0]
+    execute([key], store, Executor(workers=1), progress=False)
+    path = store.folder(key) / "summary.json"
+    old = json.loads(path.read_text())
+    del old["largest_group_share_final"]
+    path.write_text(json.dumps(old, indent=2) + "\n")
+    assert store.get(key).summary == old  # a reader that does not need it reads it
+    with pytest.raises(stores.StoreError, match="has no 'largest_group_share_final' in its "
+                                                "summary.json .+remove that folder"):
+        store.get(key, needs=("largest_group_share_final",))

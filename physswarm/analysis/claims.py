@@ -239,7 +239,8 @@ def _sample(entry: dict, sample: dict, base: dict, steps: int | None, fail) -> S
 _SUMMARY_METRICS = {"steps_to_light", "steps_run", "shape_index_mean", "shape_raw_mean",
                     "active_final", "dormant_final", "groups_final", "large_groups_final",
                     "small_groups_final", "moves_per_step", "moves_started_per_step",
-                    "potential_rho_final", "neighbours_final", "largest_group_final"}
+                    "potential_rho_final", "neighbours_final", "largest_group_final",
+                    "largest_group_share_final"}
 
 
 #: The metrics that can be negative (the others are counts, steps, shares and distances).

@@ -31,7 +31,8 @@ from physswarm.scenario import world as worlds
 #: the light counts as taking all its steps (as in claims and regression suites).
 METRICS = {"steps_to_light": "steps to the light", "shape_index_mean": "shape index",
            "moves_per_step": "moves per step", "groups_final": "groups",
-           "largest_group_final": "largest group"}
+           "largest_group_final": "largest group",
+           "largest_group_share_final": "largest group share"}
 CSV_FIELDS = ("world", "substrate", "metric", "controller", "label", "runs", "reached",
               "median", "q1", "q3", "reference", "difference", "low", "high", "p",
               "adjusted_p")

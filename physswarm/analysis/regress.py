@@ -45,6 +45,10 @@ FORMAT = 1
 CHECK_SEEDS_FROM = 1000
 #: A run's metrics rows are hashed in blocks of this many steps (step 0 in the first).
 DIGEST_EVERY = 100
+#: The columns a digest hashes: the metrics columns a baseline was first recorded with. A
+#: column computed from them (the largest group's share) adds nothing to the trajectory, and
+#: leaving it out keeps every recorded digest valid.
+DIGESTED = tuple(c for c in COLUMNS if c != "largest_group_share")
 REGRESSED, CHANGED, OK = "regressed", "changed", "ok"
 #: How the verdicts read when another controller than the baseline's is checked against it:
 #: a comparison of two controllers, not a regression of one.
@@ -60,7 +64,7 @@ def run_digests(rows: list[dict], every: int = DIGEST_EVERY) -> list[str]:
     blocks: dict = {}
     for row in rows:
         block = max(row["step"] - 1, 0) // every
-        line = json.dumps([row[c] for c in COLUMNS]) + "\n"
+        line = json.dumps([row[c] for c in DIGESTED]) + "\n"
         blocks.setdefault(block, hashlib.sha256()).update(line.encode())
     return [blocks[b].hexdigest()[:8] for b in sorted(blocks)]
 

@@ -246,17 +246,25 @@ class Store:
             raise _NotWhole(why)
         return StoredRun(key, summary, rows)
 
-    def get(self, key: RunKey) -> StoredRun:
+    def get(self, key: RunKey, needs: tuple[str, ...] = ()) -> StoredRun:
         """The stored run of `key`, whole; one that is not is moved aside, and the error says
-        to run the command again, which runs it anew."""
+        to run the command again, which runs it anew. `needs`: summary fields the caller
+        reads; a stored summary without one (written before the field existed) is an error
+        saying so, never read as if it had it."""
         if not self.folder(key).exists():
             raise StoreError(f"run '{self.folder(key)}' is not in the store (run the command "
                              f"that makes it)")
         try:
-            return self._read(key)
+            run = self._read(key)
         except _NotWhole as exc:
             raise StoreError(f"{self.set_aside(key, str(exc))}; run the command again to run "
                              f"it anew") from None
+        if lacking := [name for name in needs if name not in run.summary]:
+            raise StoreError(f"run '{self.folder(key)}' in the store has no '{lacking[0]}' in "
+                             f"its summary.json (stored by an older physswarm under the same "
+                             f"key): remove that folder, or {ELSEWHERE}, and run the command "
+                             f"again")
+        return run
 
     def seconds(self, key: RunKey) -> float:
         """How long the stored run took to run (0 if not recorded)."""

@@ -22,10 +22,13 @@ from physswarm.core.snapshot import Scene, Snapshot
 
 #: Groups of at most this many modules count as "small" (stray fragments).
 SMALL_GROUP = 3
+#: A run *holds* (stays one working group) when its largest group at the end has at least this
+#: share of the modules that have not failed (`largest_group_share`).
+HOLDS_SHARE = 0.9
 
 COLUMNS = ("step", "active", "dormant", "failed", "groups", "small_groups", "potential_region",
            "shape_index", "shape_raw", "light_reached", "moves", "moves_started",
-           "steps_since_move")
+           "steps_since_move", "largest_group_share")
 #: What each column of metrics.csv holds (one row per control step; step 0 is the start).
 COLUMN_HELP = {
     "step": "the control step (0: the start, before any step)",
@@ -49,6 +52,9 @@ COLUMN_HELP = {
     "steps_since_move": "control steps since a move was last completed anywhere in the swarm (0 in "
                         "a step that completes one, and at step 0); moves started and abandoned "
                         "do not reset it",
+    "largest_group_share": "the active modules of the largest group divided by the modules that "
+                           "have not failed (a dormant module counts as lost from the group; 0 "
+                           "when none is left)",
 }
 
 
@@ -138,6 +144,21 @@ def group_sizes(snapshot: Snapshot) -> np.ndarray:
     return np.sort(np.bincount(labels[labels >= 0]))[::-1]
 
 
+def largest_group_share(snapshot: Snapshot, sizes: np.ndarray | None = None) -> float:
+    """The largest group of active modules over the modules that have not failed (active or
+    dormant: a dormant module counts as lost); 0.0 when none is left. `sizes`: the snapshot's
+    `group_sizes`, when the caller has them."""
+    sizes = group_sizes(snapshot) if sizes is None else sizes
+    left = int((~snapshot.failed_mask).sum())
+    return float(sizes[0]) / left if sizes.size and left else 0.0
+
+
+def holds(summary: dict) -> bool:
+    """Does a run hold: its largest group at the end at least `HOLDS_SHARE` of the modules
+    left (the summary's ``largest_group_share_final``)?"""
+    return summary["largest_group_share_final"] >= HOLDS_SHARE
+
+
 #: How close to a goal point a module centre counts as on it (cell centres are exact).
 GOAL_TOLERANCE = 1e-6
 
@@ -177,6 +198,7 @@ def final(snapshot: Snapshot) -> dict:
         # a net (Fig. 10B) has thin strands: fewer neighbours per module than round spots
         "neighbours_final": 2.0 * len(snapshot.contacts) / max(int(active.sum()), 1),
         "largest_group_final": int(sizes[0]) if sizes.size else 0,
+        "largest_group_share_final": largest_group_share(snapshot, sizes),
     }
 
 
@@ -203,6 +225,7 @@ def row(snapshot: Snapshot, scene: Scene, previous: dict | None = None) -> dict:
         "moves_started": int(snapshot.moves_started),
         "steps_since_move": (0 if previous is None or snapshot.moves_completed
                              else previous["steps_since_move"] + 1),
+        "largest_group_share": largest_group_share(snapshot, sizes),
     }
 
 

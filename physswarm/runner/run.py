@@ -214,6 +214,9 @@ SUMMARY_HELP = {
     "neighbours_final": "active neighbours per active module at the end: a net (Fig. 10B) has "
                         "fewer than round spots",
     "largest_group_final": "the active modules of the largest group at the end",
+    "largest_group_share_final": "the largest group at the end over the modules that have not "
+                                 "failed, dormant ones counted as lost (0 when none is left); a "
+                                 f"run holds when it is at least {metrics.HOLDS_SHARE:g}",
     "interrupted": "true when a stop signal ended the run early",
     "signal": "the stop signal's name, or null",
     "violation": "the invariant broken under --check, or null",
