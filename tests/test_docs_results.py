@@ -131,6 +131,26 @@ def test_the_robustness_page_shows_where_each_claim_breaks_per_world(tmp_path):
     assert "![" not in text  # no plot in the folder, none shown
 
 
+def test_the_robustness_page_names_the_controllers_when_the_folder_has_several(tmp_path):
+    """Files named by their controller (robustness-KEY-CONTROLLER-breaks.csv) are read by their
+    columns; with two controllers each row says whose it is, and the *holds* claim is told."""
+    folder = tmp_path / "robustness"
+    folder.mkdir()
+    for controller, cell in (("turing", "0.05"), ("tolerant", "")):
+        (folder / f"robustness-face_miss_rate-{controller}-breaks.csv").write_text(
+            "imperfection,controller,world,substrate,claim,holds_to,breaks_at\n"
+            f"face_miss_rate,{controller},light,lattice,holds,0.0,{cell}\n")
+    page = tmp_path / "results" / "robustness.md"
+    assert main(["docs", "robustness", str(folder), "--command", "c", "--out", str(page)]) == 0
+    text = page.read_text()
+    assert "| `face_miss_rate` (tolerant) |" in text and "| `face_miss_rate` (turing) |" in text
+    assert "*holds*, the largest group at the end at least 0.9" in text
+    assert text.index("(tolerant)") < text.index("(turing)")
+    (folder / "robustness-face_miss_rate-tolerant-breaks.csv").unlink()
+    assert main(["docs", "robustness", str(folder), "--command", "c", "--out", str(page)]) == 0
+    assert "| `face_miss_rate` |" in page.read_text()  # one controller: the rows as before
+
+
 def test_the_committed_robustness_page_is_what_its_command_gives_from_the_committed_csvs(
         tmp_path):
     committed = (DOCS / "results" / "robustness.md").read_text()

@@ -267,10 +267,13 @@ def test_robustness_curves_come_from_the_store(tmp_path):
     assert [(r["level"], r["seeds"]) for r in rows] == [(0.0, 2), (0.05, 2)]
     assert rows[0]["failed_final_mean"] == 0 and rows[1]["failed_final_mean"] > 0
     assert (tmp_path / "out" / "robustness-failure_rate.png").stat().st_size > 1000
-    text = (tmp_path / "out" / "robustness-failure_rate.csv").read_text().splitlines()
-    assert text[0].startswith("imperfection,level") and len(text) == 3
-    breaks = (tmp_path / "out" / "robustness-failure_rate-breaks.csv").read_text().splitlines()
-    assert breaks[0] == ",".join(robustness.BREAK_COLUMNS) and len(breaks) == 4  # 3 light claims
+    text = (tmp_path / "out" / "robustness-failure_rate-turing.csv").read_text().splitlines()
+    assert text[0] == ",".join(robustness.COLUMNS) and len(text) == 3
+    assert all(line.split(",")[4] == "turing" for line in text[1:])
+    breaks = (tmp_path / "out" / "robustness-failure_rate-turing-breaks.csv").read_text()
+    breaks = breaks.splitlines()
+    assert breaks[0] == ",".join(robustness.BREAK_COLUMNS)
+    assert len(breaks) == 5  # 3 light claims and "holds"
     assert len(list((tmp_path / "store" / "runs").iterdir())) == 4
     assert robustness.curves("failure_rate", [0.0, 0.05], ["light"], ["lattice"], [1, 2],
                              tmp_path / "out", caps={"": 30}, store=store, progress=False) == rows
@@ -300,24 +303,31 @@ def test_robustness_finds_where_each_claim_breaks():
 
     def row(level, world, light, **values):
         return {"imperfection": "msg_success_rate", "level": level, "world": world,
-                "substrate": "lattice", "light": int(light), "modules_initial": 89, **values}
+                "substrate": "lattice", "controller": "turing", "light": int(light),
+                "modules_initial": 89, **values}
 
     rows = [row(1.0, "light", True, fraction_reached=1.0, one_group_fraction=0.6,
-                shape_index_mean=1.06),
+                shape_index_mean=1.06, holds_fraction=1.0),
             row(0.9, "light", True, fraction_reached=0.8, one_group_fraction=0.6,
-                shape_index_mean=1.16),
+                shape_index_mean=1.16, holds_fraction=0.6),
             row(0.5, "light", True, fraction_reached=0.6, one_group_fraction=1.0,
-                shape_index_mean=1.17),
-            row(1.0, "growth", False, one_group_fraction=1.0, active_final_mean=170),
-            row(0.9, "growth", False, one_group_fraction=0.8, active_final_mean=129.5),
-            row(0.5, "growth", False, one_group_fraction=0.8, active_final_mean=129)]
+                shape_index_mean=1.17, holds_fraction=1.0),
+            row(1.0, "growth", False, one_group_fraction=1.0, active_final_mean=170,
+                holds_fraction=0.8),
+            row(0.9, "growth", False, one_group_fraction=0.8, active_final_mean=129.5,
+                holds_fraction=0.8),
+            row(0.5, "growth", False, one_group_fraction=0.8, active_final_mean=129,
+                holds_fraction=0.8)]
     found = {(b["world"], b["claim"]): (b["holds_to"], b["breaks_at"])
              for b in robustness.breaks(rows)}
     assert found == {("light", "reaches the light"): (0.9, 0.5),
                      ("light", "one group"): ("", 1.0),  # fails with perfect hardware
                      ("light", "round"): (0.9, 0.5),  # 1.16 is within 0.1 of 1.06, 1.17 not
+                     ("light", "holds"): (1.0, 0.9),  # 3 of 5 seeds hold at 0.9
                      ("growth", "one group"): (0.5, ""),  # holds at every level
-                     ("growth", "grows"): (0.9, 0.5)}  # gains 40.5 of 81, then 40
+                     ("growth", "grows"): (0.9, 0.5),  # gains 40.5 of 81, then 40
+                     ("growth", "holds"): (0.5, "")}
+    assert {b["controller"] for b in robustness.breaks(rows)} == {"turing"}
     assert robustness.breaks(rows[1:3]) == []  # no perfect level, no reference
     assert "never" in robustness.breaks_table(robustness.breaks(rows))
 
@@ -354,3 +364,83 @@ def test_the_checker_catches_a_failed_module_that_works_or_moves():
     sub.occupant[sub.cell[dead]], sub.occupant[free], sub.cell[dead] = -1, dead, free
     with pytest.raises(Violation, match="failed for good"):
         check.check(3)
+
+
+SMALL_LIGHT = ["R=2", "width=30", "height=30", "start=[20,15]", "light_source=[5,15]"]
+
+
+def test_robustness_of_two_controllers_keeps_both_and_draws_them_side_by_side(tmp_path, capsys):
+    """Each controller's sweep has files of its own; the PNG draws every controller whose CSV
+    is in the folder; robustness-compare tests, per point, that the first holds more often."""
+    from physswarm.analysis import robustness
+
+    common = ["robustness", "--imperfection", "failure_rate", "--levels", "0,0.01", "--world",
+              "light", "--substrate", "lattice", "--seeds", "1-2", "--steps", "30",
+              "--workers", "1", "--store", str(tmp_path / "store"), "--out", str(tmp_path / "o"),
+              *(item for key in SMALL_LIGHT for item in ("--set", key))]
+    assert cli.main(common) == 0
+    assert cli.main([*common, "--controller", "baseline", "--fixed-length"]) == 0
+    out = capsys.readouterr().out
+    assert "robustness-failure_rate-baseline.csv" in out and "holds" in out
+    names = sorted(p.name for p in (tmp_path / "o").iterdir())
+    assert names == ["robustness-failure_rate-baseline-breaks.csv",
+                     "robustness-failure_rate-baseline.csv",
+                     "robustness-failure_rate-turing-breaks.csv",
+                     "robustness-failure_rate-turing.csv", "robustness-failure_rate.png"]
+    rows = robustness.read_curves(tmp_path / "o", "failure_rate")
+    assert [(r["controller"], r["level"], r["stop_at_light"]) for r in rows] == [
+        ("baseline", 0, 0), ("baseline", 0.01, 0), ("turing", 0, 1), ("turing", 0.01, 1)]
+    assert all(0 <= r["holds"] <= r["seeds"] == 2 and r["holds_fraction"] == r["holds"] / 2
+               and 0 <= r["largest_group_share_mean"] <= 1 for r in rows)
+    with pytest.raises(worlds.WorldError, match="stop at the light and the other's do not"):
+        robustness.compare(rows, "turing", "baseline")
+    assert cli.main([*common, "--controller", "baseline"]) == 0  # both stop at the light now
+    capsys.readouterr()
+    assert cli.main(["robustness-compare", str(tmp_path / "o"), "--controller", "turing",
+                     "--controller", "baseline"]) == 0
+    printed = capsys.readouterr().out
+    assert "one-sided Fisher exact p that turing holds in more seeds than baseline" in printed
+    table = (tmp_path / "o" / "robustness-compare-turing-baseline.csv").read_text().splitlines()
+    assert table[0] == ",".join(robustness.COMPARE_COLUMNS) and len(table) == 3
+    assert robustness.read_curves(tmp_path / "o", "failure_rate")  # the comparison is not read
+
+
+def test_the_robustness_comparison_is_fisher_one_sided_with_holm():
+    from scipy.stats import fisher_exact
+
+    from physswarm.analysis import robustness, verdicts
+
+    def row(controller, level, held, seeds=5, world="light"):
+        return {"imperfection": "skip_rate", "level": level, "world": world,
+                "substrate": "lattice", "controller": controller, "stop_at_light": 0,
+                "holds": held, "seeds": seeds}
+
+    rows = [row("a", 0.0, 5), row("a", 0.2, 5), row("a", 0.4, 1), row("a", 0.6, 5),
+            row("b", 0.0, 5), row("b", 0.2, 0), row("b", 0.4, 4, seeds=4)]  # b lacks 0.6
+    found = robustness.compare(rows, "a", "b")
+    assert [r["level"] for r in found] == [0.0, 0.2, 0.4]
+    expected = [fisher_exact(t, alternative="greater").pvalue
+                for t in ([[5, 0], [5, 0]], [[5, 0], [0, 5]], [[1, 4], [4, 0]])]
+    assert [r["p"] for r in found] == pytest.approx(expected)
+    assert [r["adjusted_p"] for r in found] == pytest.approx(list(verdicts.holm(expected)))
+    assert found[1]["p"] < 0.01 and found[2]["p"] > 0.9  # one-sided: a holding less is no sign
+    assert "3 points" in robustness.compare_table(found)
+    with pytest.raises(worlds.WorldError, match="no point .+ both 'a' and 'c'"):
+        robustness.compare(rows, "a", "c")
+
+
+def test_robustness_runs_the_controller_asked_and_refuses_it_twice(tmp_path, capsys):
+    from physswarm.analysis import robustness
+
+    planned = robustness.plan("skip_rate", [0.0], ["light"], ["lattice"], [0],
+                              controller="baseline", fixed_length=True)
+    key = planned["light", 0.0][0]
+    assert key.params["controller"] == "baseline" and key.params["stop_at_light"] is False
+    default = robustness.plan("skip_rate", [0.0], ["light"], ["lattice"], [0])["light", 0.0][0]
+    assert default.params["controller"] == "turing" and default.params["stop_at_light"] is True
+    for extra in (["--set", "controller=baseline", "--controller", "baseline"],
+                  ["--set", "stop_at_light=false", "--fixed-length"]):
+        assert cli.main(["robustness", "--imperfection", "skip_rate", *extra, "--out",
+                         str(tmp_path / "o")]) == 2
+        assert capsys.readouterr().err.count("\n") == 1
+    assert not (tmp_path / "o").exists()

@@ -10,7 +10,8 @@ import pytest
 from physswarm.cli.main import main
 
 HELP = Path(__file__).parent / "outputs" / "help"
-COMMANDS = ["", "run", "sweep", "compare", "new-controller", "worlds", "plot", "panel", "validate", "robustness", "report",
+COMMANDS = ["", "run", "sweep", "compare", "new-controller", "worlds", "plot", "panel", "validate", "robustness",
+            "robustness-compare", "report",
             "regress", "regress record", "regress check", "program", "twin", "store",
             "store prune"]
 

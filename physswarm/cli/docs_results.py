@@ -199,11 +199,14 @@ def _breaks(path: Path) -> list[dict]:
     return rows
 
 
-def breaks_tables(found: dict[str, list[dict]]) -> str:
-    """Per world, a table: an imperfection a row, a claim a column, "lattice / physics" in each
-    cell (the first level at which the claim no longer holds, or "holds" at every level)."""
+def breaks_tables(found: dict[tuple[str, str | None], list[dict]]) -> str:
+    """Per world, a table: an imperfection (and controller, when the folder has several) a
+    row, a claim a column, "lattice / physics" in each cell (the first level at which the
+    claim no longer holds, or "holds" at every level). `found`: (imperfection, controller)
+    -> its breaks rows (the controller None for a file written before it was named)."""
     from physswarm.hardware import imperfect as hardware
 
+    several = len({controller for _, controller in found}) > 1
     worlds = list(dict.fromkeys(r["world"] for rows in found.values() for r in rows))
     text = ""
     for world in worlds:
@@ -212,11 +215,11 @@ def breaks_tables(found: dict[str, list[dict]]) -> str:
         substrates = list(dict.fromkeys(r["substrate"] for rows in found.values() for r in rows
                                         if r["world"] == world))
         rows = []
-        for key, breaks in found.items():
+        for (key, controller), breaks in found.items():
             mine = {(r["claim"], r["substrate"]): r["breaks_at"] or "holds" for r in breaks
                     if r["world"] == world}
             what = hardware.KEYS[key].help if key in hardware.KEYS else ""
-            rows.append((f"`{key}`", what, *(" / ".join(mine.get((c, s), "-") for s in substrates)
+            rows.append((f"`{key}` ({controller or '?'})" if several else f"`{key}`", what, *(" / ".join(mine.get((c, s), "-") for s in substrates)
                                               for c in claims)))
         text += (f"## `{world}`\n\nThe first level at which a claim no longer holds "
                  f"({' / '.join(substrates)}; \"holds\": at every level tried):\n\n"
@@ -224,21 +227,38 @@ def breaks_tables(found: dict[str, list[dict]]) -> str:
     return text
 
 
-def robustness_page(folder: Path, command: str, out: Path) -> str:
+def _found_breaks(folder: Path) -> dict[tuple[str, str | None], list[dict]]:
+    """(imperfection, controller) -> the rows of its -breaks.csv in `folder`, in the hardware
+    keys' order, then the controllers'. A file names both in its columns (one written before
+    the controller column: its name gives the key, the controller is None)."""
     from physswarm.hardware import imperfect as hardware
 
-    found_keys = {p.name[len("robustness-"):-len("-breaks.csv")]
-                  for p in folder.glob("robustness-*-breaks.csv")}
-    keys = [k for k in hardware.KEYS if k in found_keys] + sorted(found_keys - set(hardware.KEYS))
+    found = {}
+    for path in sorted(folder.glob("robustness-*-breaks.csv")):
+        rows = _breaks(path)
+        named = path.name[len("robustness-"):-len("-breaks.csv")]
+        key = rows[0]["imperfection"] if rows and "imperfection" in rows[0] else next(
+            (k for k in sorted(hardware.KEYS, key=len, reverse=True)
+             if named.startswith(f"{k}-")), named)
+        found[key, rows[0].get("controller") if rows else None] = rows
+    order = list(hardware.KEYS)
+    return dict(sorted(found.items(), key=lambda item: (
+        order.index(item[0][0]) if item[0][0] in order else len(order), item[0][0],
+        item[0][1] or "")))
+
+
+def robustness_page(folder: Path, command: str, out: Path) -> str:
+    found = _found_breaks(folder)
+    keys = list(dict.fromkeys(key for key, _ in found))
     if not keys:
-        raise UsageError(f"'{folder}' holds no robustness-KEY-breaks.csv (physswarm robustness "
-                         f"--out DIR writes them)")
-    found = {key: _breaks(folder / f"robustness-{key}-breaks.csv") for key in keys}
+        raise UsageError(f"'{folder}' holds no robustness-KEY-CONTROLLER-breaks.csv (physswarm "
+                         f"robustness --out DIR writes them)")
     plots = "".join(f"### `{key}`\n\n![robustness curves of {key}]"
                     f"({os.path.relpath(folder / f'robustness-{key}.png', out.parent)})\n\n"
                     for key in keys if (folder / f"robustness-{key}.png").is_file())
     measured = [("measured by", f"`{command}`")]
     from physswarm.analysis import robustness as curves
+    from physswarm.core.metrics import HOLDS_SHARE
 
     return ("# Robustness curves\n\nEach imperfection of [the hardware model]"
             "(../explanation/hardware.md) over its levels, from perfect hardware on. A claim "
@@ -246,7 +266,11 @@ def robustness_page(folder: Path, command: str, out: Path) -> str:
             "*reaches the light*; *one group*, ending as one group of active modules; *round*, "
             f"the mean shape index at most {curves.SHAPE_MARGIN:g} above perfect hardware's; "
             f"and, without light, *grows*, the active modules gaining at least "
-            f"{curves.GROWTH_SHARE:.0%} of what they gain with perfect hardware.\n\n"
+            f"{curves.GROWTH_SHARE:.0%} of what they gain with perfect hardware"
+            + (f"; *holds*, the largest group at the end at least {HOLDS_SHARE:g} of the "
+               f"modules that have not failed (a dormant one counts as lost)" if any(
+                   r["claim"] == "holds" for rows in found.values() for r in rows) else "")
+            + ".\n\n"
             + breaks_tables(found) + "## The curves\n\n" + plots
             + provenance(f"the CSVs and plots in `{folder.name}/`", measured))
 

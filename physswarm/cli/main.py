@@ -21,7 +21,8 @@
     physswarm new-controller NAME [--out DIR] [--suite quick|full|FILE] [--substrate lattice]
     physswarm robustness --imperfection KEY[,KEY] [--levels V1,V2,...] [--world W1,W2,...]
                         [--substrate lattice,physics] [--seeds 0-4] [--steps N[,WORLD=N]]
-                        [--set KEY=VALUE ...] --out DIR
+                        [--controller NAME] [--fixed-length] [--set KEY=VALUE ...] --out DIR
+    physswarm robustness-compare DIR --controller A --controller B [--out FILE.csv]
     physswarm worlds [--keys [--controller NAME]]
     physswarm program PROGRAM.js WORLD [--seeds 1-5] [--grid KEY=V1,...] [--set KEY=VALUE ...]
                         --out FILE.csv
