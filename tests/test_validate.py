@@ -235,3 +235,63 @@ def test_the_program_claims_load_and_are_refused_on_disks_before_anything_runs(t
     err = capsys.readouterr().err
     assert "claim 'program-slower': world key 'compat'" in err and err.count("\n") == 1
     assert not (tmp_path / "report").exists() and not (tmp_path / "store").exists()
+
+
+TINY = f"""
+[defaults]
+seeds = 2
+quick_seeds = 2
+min_seeds = 2
+steps = 60
+
+[[claim]]
+id = "reaches"
+source = "Fig. 8"
+text = "reaches the light in some seeds"
+world = "light"
+set = {{ {SMALL} }}
+metric = "reached_light"
+relation = "rate_above"
+than = 0.2
+samples = [{{ R = 3 }}]
+quick = true
+"""
+
+
+def test_a_battery_with_another_controller_gives_it_to_every_run_and_says_so(tmp_path, capsys):
+    """--controller reaches every run as its world key: other keys than the claims' own
+    controller's, the same as the default's when it is the default; the record keeps it, and
+    the report and the terminal name it."""
+    def battery(controller=None):
+        return Battery(TINY, "tiny.toml", ("lattice",), True, None, controller)
+
+    own, other, named = battery().keys(), battery("baseline").keys(), battery("turing").keys()
+    assert {k.params["controller"] for k in other} == {"baseline"}
+    assert not {k.digest for k in own} & {k.digest for k in other}
+    assert [k.digest for k in named] == [k.digest for k in own]
+    path = tmp_path / "tiny.toml"
+    path.write_text(TINY)
+    store = tmp_path / "store"
+    assert cli.main(["validate", "--claims", str(path), "--substrate", "lattice", "--controller",
+                     "baseline", "--no-videos", "--workers", "1", "--store", str(store),
+                     "--out", str(tmp_path / "report")]) == 0
+    assert "controller: baseline, given to every run" in capsys.readouterr().out
+    assert json.loads((store / "battery.json").read_text())["controller"] == "baseline"
+    assert "Controller baseline," in (tmp_path / "report" / "index.html").read_text()
+    assert cli.main(["report", str(store), "--out", str(tmp_path / "again")]) == 0
+    assert "controller: baseline" in capsys.readouterr().out
+    assert len(list((store / "runs").iterdir())) == 2  # the report ran nothing
+
+
+def test_a_battery_controller_is_refused_where_a_claim_sets_its_own_or_is_unknown(tmp_path,
+                                                                                  capsys):
+    own = TINY.replace("samples = [{ R = 3 }]", 'samples = [{ R = 3, controller = "turing" }]')
+    with pytest.raises(claims.ClaimError, match="claim 'reaches'.+sets the controller"):
+        claims.loads(own, "own.toml", controller="baseline")
+    assert claims.loads(own, "own.toml")[0].samples[0].world.controller == "turing"
+    path = tmp_path / "tiny.toml"
+    path.write_text(TINY)
+    assert cli.main(["validate", "--claims", str(path), "--controller", "nope", "--out",
+                     str(tmp_path / "r")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "nope" in err and not (tmp_path / "r").exists()

@@ -134,16 +134,18 @@ def read(path: Path | str | None = None) -> tuple[str, str]:
     return _spec(str(path)).read(path), str(path)
 
 
-def load(path: Path | str | None = None) -> list[Claim]:
+def load(path: Path | str | None = None, controller: str | None = None) -> list[Claim]:
     """The claims of a file (default: the paper's), every entry checked."""
-    return loads(*read(path))
+    return loads(*read(path), controller=controller)
 
 
-def loads(text: str, path: str = "claims") -> list[Claim]:
-    """The claims of a claims file's text, every entry checked."""
+def loads(text: str, path: str = "claims", controller: str | None = None) -> list[Claim]:
+    """The claims of a claims file's text, every entry checked; with `controller`, every
+    sample's world runs it (world key ``controller``; a claim that sets it itself is an
+    error, as the battery would no longer measure what the claim says)."""
     spec = _spec(path)
     defaults, entries = spec.parse(text, _DEFAULT_FIELDS, "claim")
-    claims = [_claim(spec, entry, defaults, i) for i, entry in enumerate(entries)]
+    claims = [_claim(spec, entry, defaults, i, controller) for i, entry in enumerate(entries)]
     ids = [c.id for c in claims]
     twice = sorted({i for i in ids if ids.count(i) > 1})
     if twice:
@@ -155,7 +157,8 @@ def _spec(path: str) -> specfile.SpecFile:
     return specfile.SpecFile("claims", path, ClaimError)
 
 
-def _claim(spec: specfile.SpecFile, entry, defaults: dict, index: int) -> Claim:
+def _claim(spec: specfile.SpecFile, entry, defaults: dict, index: int,
+           controller: str | None = None) -> Claim:
     name = specfile.entry_name(entry, "id", index)
     where = f"claim '{name}'"
 
@@ -173,7 +176,8 @@ def _claim(spec: specfile.SpecFile, entry, defaults: dict, index: int) -> Claim:
     _check_relation(entry, fail)
     base = entry.get("set", {})
     steps = given("steps") if "steps" in entry or "steps" in defaults else None
-    built = [_sample(entry, sample, base, steps, fail) for sample in entry["samples"]]
+    built = [_sample(entry, sample, base, steps, fail, controller)
+             for sample in entry["samples"]]
     if relation == "rate_above" and any(s.metric not in DERIVED for s in built):
         fail("metric", f"relation 'rate_above' counts the seeds where a yes/no metric holds "
                        f"({', '.join(DERIVED)}), not {built[0].metric!r}")
@@ -218,10 +222,18 @@ def _check_relation(entry: dict, fail) -> None:
                      f"where the metric holds)")
 
 
-def _sample(entry: dict, sample: dict, base: dict, steps: int | None, fail) -> Sample:
+def _sample(entry: dict, sample: dict, base: dict, steps: int | None, fail,
+            controller: str | None = None) -> Sample:
     """One sample of a claim: its world (the claim's, with the claim's `base` keys and the
-    sample's own) and its metric, read within the runs' `steps` (None: the world's)."""
+    sample's own, and `controller` if given) and its metric, read within the runs' `steps`
+    (None: the world's)."""
     keys = {k: v for k, v in {**base, **sample}.items() if k != "metric"}
+    if controller is not None:
+        if "controller" in keys:
+            fail("samples" if "controller" in sample else "set",
+                 f"sets the controller ({keys['controller']!r}) itself: run this claims file "
+                 f"without --controller")
+        keys["controller"] = controller
     metric = sample.get("metric", entry.get("metric"))
     if not isinstance(metric, str):
         fail("metric", "missing (give it for the claim or for each sample)" if metric is None

@@ -41,9 +41,10 @@ class Battery:
     substrates: tuple[str, ...]
     quick: bool
     seeds: int | None  # None: each claim's own
+    controller: str | None = None  # None: each claim's worlds' own (the default controller)
 
     def claims(self) -> list[claimlib.Claim]:
-        every = claimlib.loads(self.claims_text, self.claims_path)
+        every = claimlib.loads(self.claims_text, self.claims_path, self.controller)
         return [c for c in every if c.quick] if self.quick else every
 
     def check(self) -> None:
@@ -71,7 +72,8 @@ class Battery:
 
     def as_dict(self) -> dict:
         return {"claims_text": self.claims_text, "claims_path": self.claims_path,
-                "substrates": list(self.substrates), "quick": self.quick, "seeds": self.seeds}
+                "substrates": list(self.substrates), "quick": self.quick, "seeds": self.seeds,
+                "controller": self.controller}
 
 
 def media_runs(battery: Battery) -> dict[RunKey, tuple[int, ...]]:
@@ -128,6 +130,8 @@ _BATTERY_FIELDS = {
     "seeds": specfile.Field((int, type(None)), f"null (each claim's own) or a whole number "
                                                f"1..{specfile.MOST_SEEDS}", required=True,
                             check=lambda v: v is None or 1 <= v <= specfile.MOST_SEEDS),
+    "controller": specfile.Field((str, type(None)), "null (the claims' own worlds) or the "
+                                                    "controller every run was given"),
     "command": specfile.string(required=True), "finished": specfile.string(required=True),
     "seconds": specfile.number(0, required=True),
 }
@@ -146,7 +150,7 @@ def recorded_battery(store: Store) -> tuple[Battery, dict]:
     record = spec.json(spec.read(path), _BATTERY_FIELDS, "a validation battery's record",
                        recognise=lambda data: "claims_text" in data)
     battery = Battery(record["claims_text"], record["claims_path"], tuple(record["substrates"]),
-                      record["quick"], record["seeds"])
+                      record["quick"], record["seeds"], record.get("controller"))
     battery.check()
     return battery, record
 

@@ -6,7 +6,8 @@ from __future__ import annotations
 from pathlib import Path
 
 from physswarm.core.specfile import MOST_SEEDS
-from physswarm.cli.common import UsageError, add_executor_options, executor, out_folder, whole
+from physswarm.cli.common import (CONTROLLER_HELP, UsageError, add_executor_options, executor,
+                                  out_folder, whole)
 
 
 def add_parser(subparsers) -> None:
@@ -22,6 +23,10 @@ def add_parser(subparsers) -> None:
                             help="claims file, or a bundled one: paper (the default, "
                                  "worlds/claims/paper.toml) or program (its behaviours one by "
                                  "one, lattice only)")
+    p_validate.add_argument("--controller", metavar="NAME",
+                            help=f"run every claim's runs with this controller instead (given "
+                                 f"as world key 'controller' to each; the report names it). "
+                                 f"{CONTROLLER_HELP[0].upper()}{CONTROLLER_HELP[1:]}")
     p_validate.add_argument("--no-videos", action="store_true",
                             help="no videos or panels in the report (the runs only)")
     p_validate.add_argument("--out", type=Path, required=True, help="report folder")
@@ -38,9 +43,17 @@ def cmd_validate(args) -> int:
     from physswarm.batch import sweep as batch
     from physswarm.analysis import claims, validate
 
+    if args.controller is not None:  # an unknown one is named before the claims are read
+        from physswarm.core import registry
+        from physswarm.core.contract import ControllerError
+
+        try:
+            registry.controller_class(args.controller)
+        except ControllerError as exc:
+            raise UsageError(f"--controller '{args.controller}': {exc}") from None
     text, path = claims.read(args.claims)
     substrates = tuple(batch.parse_substrates(args.substrate))
-    battery = validate.Battery(text, path, substrates, args.quick, args.seeds)
+    battery = validate.Battery(text, path, substrates, args.quick, args.seeds, args.controller)
     battery.check()  # a malformed claims file is an error before anything runs
     store, runner = executor(args)
     out_folder(args.out)
@@ -76,6 +89,8 @@ def _write_report(store, battery, record: dict, out: Path) -> int:
         validate.write_tables(results, stage)
         report.build(results, battery, record, store, stage)
     page = out / "index.html"
+    if battery.controller is not None:
+        print(f"controller: {battery.controller}, given to every run")
     width = max(len(r["id"]) for r in results)
     for r in results:
         verdicts = "  ".join(f"{s}: {e['verdict']['verdict']:12s}"
