@@ -11,6 +11,7 @@ from conftest import ScriptedRng, ScriptedUniform, lattice_view
 from physswarm.core.contract import PerfectChannel
 from physswarm.hardware.imperfect import HardwareParams, LossyChannel, sense
 from physswarm.controllers import turing
+from physswarm.core import registry
 from physswarm.controllers.baseline import LightBaseline
 from physswarm.controllers.turing import TuringController, TuringParams
 from physswarm.testing import assert_local
@@ -97,13 +98,35 @@ def test_a_module_within_k_faces_does_change_it():
 # --- the author's check: physswarm.testing.assert_local ------------------------------------
 
 
+#: Exchange rounds the generic check runs (a controller's default may be 20: slow to check).
+ROUNDS = 3
+
+
+def bundled_case(name: str) -> tuple[dict, int]:
+    """The params and reach a bundled controller is checked with: a controller with a token
+    exchange (a ``rounds`` key) runs `ROUNDS` rounds, whose tokens reach as many faces; one
+    without reads its own faces only."""
+    keys = registry.controller_class(name).KEYS
+    return ({"rounds": ROUNDS}, ROUNDS) if "rounds" in keys else ({}, 1)
+
+
+def test_every_bundled_controller_is_found_for_the_check():
+    assert {"turing", "baseline"} <= set(registry.BUNDLED)
+
+
+@pytest.mark.parametrize("name", sorted(registry.BUNDLED))
+def test_every_bundled_controller_is_local(name):
+    """Every controller the registry bundles, a new one too, without naming it here."""
+    params, reach = bundled_case(name)
+    assert_local(name, params=params, reach=reach)
+
+
 @pytest.mark.parametrize("controller, params, reach", [
-    (TuringController, {"rounds": 3}, 3),
     (TuringController, {"rounds": 2, **TuringController.PROGRAM_COMPAT}, 3),  # first reader
-    (LightBaseline, {}, 1),
+    (LightBaseline, {}, 1),  # a class, not a name
     ("baseline", {"move_probability": 0.8}, 1),
 ])
-def test_the_bundled_controllers_are_local(controller, params, reach):
+def test_the_bundled_controllers_are_local_in_their_other_settings(controller, params, reach):
     assert_local(controller, params=params, reach=reach)
 
 
