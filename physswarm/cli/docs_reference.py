@@ -54,10 +54,16 @@ def key_readers() -> list[tuple[str, str, dict]]:
                     f"from its default runs on no other substrate" if backend.exclusive else "")
             parts.append((f"The {name} substrate", f"the {name} substrate{only}", backend.keys))
     parts.append(("The hardware", "the hardware model (every substrate)", hardware.KEYS))
+    declared: dict[str, tuple[str, object]] = {}  # key -> (controller, its Key)
     for name in registry.BUNDLED:
         keys = registry.controller_class(name).KEYS
-        if keys:
-            parts.append((f"The {name} controller", f"the {name} controller", keys))
+        shared = sorted({declared[k][0] for k, spec in keys.items()
+                         if k in declared and declared[k][1] is spec})
+        own = {k: spec for k, spec in keys.items() if declared.get(k, (None, None))[1] is not spec}
+        declared.update({k: (name, spec) for k, spec in own.items()})
+        also = "".join(f", which also reads every key of the {other} controller" for other in shared)
+        if own:
+            parts.append((f"The {name} controller", f"the {name} controller{also}", own))
     parts.append(("The run", "the runner", worlds.RUN_KEYS))
     return parts
 
