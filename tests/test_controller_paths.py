@@ -127,7 +127,7 @@ def test_a_key_of_another_controller_names_who_reads_it_and_an_unknown_key_where
     with pytest.raises(worlds.WorldError) as info:
         worlds.load("aggregate", ['controller="baseline"', "p=0"])
     assert str(info.value) == ("world key 'p' is not read by controller 'baseline' but by "
-                               "turing (see 'physswarm worlds --keys --controller baseline')")
+                               "turing, tolerant (see 'physswarm worlds --keys --controller baseline')")
     with pytest.raises(worlds.WorldError) as info:
         worlds.load("aggregate", ["colour=1"])
     assert str(info.value).startswith("unknown world key 'colour': no bundled controller reads")

@@ -274,10 +274,11 @@ def test_physics_refuses_lattice_only_program_behaviours(override):
 # sha256 of metrics.csv from main before these keys existed (seed 3), so that every key off is
 # shown to give the same bytes. Main's metrics later gained the columns `failed` (all 0 here)
 # and `steps_since_move`; without them these files hash to a28dfba3... and a48eb329..., as
-# main's did before.
+# main's did before. Then `largest_group_share`, the last column: without it they hash to
+# c38e036b... and cb414c19..., as before it.
 MAIN_METRICS = {
-    ("light", 100): "c38e036b2a6821706fbce763b4153de1fb0688afabddf18f7a8f3b61e6cd8ccc",
-    ("growth", 60): "cb414c192ffe149343bfdf87bc73481f0913cb743210f9c3cf54f0c09670e5f5",
+    ("light", 100): "0cfba0a61f4d333012983f04c42605f0ad7e1a69f5ee36e062a28e0f61182230",
+    ("growth", 60): "b05b34ed273fb83e32d56c5e7777b51ba5c22e3139039c25dc266120a05f3744",
 }
 
 

@@ -310,7 +310,7 @@ print(json.dumps({{"files": [str(f.relative_to(root)) for f in files], "unchange
     # imported only to make the world's schema: what they can change of a run is its params,
     # which are in the key (the other substrates' keys and defaults, the other controllers'
     # keys, which a world of this one leaves out, the bundled worlds' package marker)
-    schema_only = {"worlds/__init__.py", "controllers/baseline.py",
+    schema_only = {"worlds/__init__.py", "controllers/baseline.py", "controllers/tolerant.py",
                    *(f"physswarm/substrates/{name}/{module}.py" for name in ("lattice", "program")
                      for module in ("__init__", "backend"))}
     assert set(found["unchanged"]) == schema_only, found["unchanged"]
