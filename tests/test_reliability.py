@@ -278,7 +278,19 @@ def test_a_second_run_on_the_same_outputs_refuses_at_once(tmp_path):
 # --- stopping at start-up, and a sweep ------------------------------------------------------
 
 
-def test_ctrl_c_during_start_up_is_one_line_and_writes_nothing(tmp_path, monkeypatch, capsys):
+@pytest.fixture
+def ctrl_c_as_at_a_terminal():
+    """SIGINT raises KeyboardInterrupt, as in a shell's foreground job. A suite started as a
+    background job without job control (`pytest &` in a script) inherits SIGINT ignored, and
+    so do xdist's workers; the command rightly keeps an ignored SIGINT ignored, so a Ctrl-C
+    raised in the test would be lost and the run go through (exit 0 instead of 130)."""
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    yield
+    signal.signal(signal.SIGINT, previous)
+
+
+def test_ctrl_c_during_start_up_is_one_line_and_writes_nothing(tmp_path, monkeypatch, capsys,
+                                                               ctrl_c_as_at_a_terminal):
     from physswarm.scenario import world as worlds
 
     load = worlds.load
@@ -289,7 +301,8 @@ def test_ctrl_c_during_start_up_is_one_line_and_writes_nothing(tmp_path, monkeyp
 
     monkeypatch.setattr(worlds, "load", slow_load)
     monkeypatch.chdir(tmp_path)
-    assert cli.main(["run", "light", "--video", "v.mp4"]) == 130
+    # a few steps: where the signal is lost, the run that goes through is short
+    assert cli.main(["run", "light", "--steps", "5", "--video", "v.mp4"]) == 130
     one_line(capsys.readouterr().err, "stopped by SIGINT")
     assert list(tmp_path.iterdir()) == []
 
