@@ -2,8 +2,12 @@
 
 Each check compares against a figure that a broken force rule or potential misses by far: on
 these seeds the standard case reaches the light in ~600-1100 steps with shape index ~1.05,
-p = 0 in ~260 steps with ~1.6, p = 16 in ~3600-4000 steps.
+p = 0 in ~260 steps with ~1.6, p = 16 in ~3600-4000 steps. The heaviest are opt-in
+(PHYSSWARM_SLOW=1), each beside a cheaper check of the same thing.
 """
+
+import math
+import os
 
 import numpy as np
 import pytest
@@ -12,6 +16,8 @@ from physswarm.scenario import world as worlds
 from physswarm.runner.run import run
 
 SEEDS = range(5)
+SLOW = pytest.mark.skipif(not os.environ.get("PHYSSWARM_SLOW"),
+                          reason="about a minute: set PHYSSWARM_SLOW=1 to run")
 
 
 def runs(name, *overrides, steps=None, seeds=SEEDS):
@@ -25,7 +31,7 @@ def runs(name, *overrides, steps=None, seeds=SEEDS):
 
 @pytest.fixture(scope="module")
 def light_runs():
-    return {p: [r.summary for r in runs("light", f"p={p}")] for p in (0, 8, 16)}
+    return {p: [r.summary for r in runs("light", f"p={p}")] for p in (0, 8)}
 
 
 def test_standard_case_reaches_the_light_as_one_round_group(light_runs):
@@ -44,7 +50,19 @@ def test_without_potential_attraction_faster_and_ragged(light_runs):
 
 
 def test_stronger_potential_attraction_is_slower(light_runs):
-    p8, p16 = ([s["steps_to_light"] for s in light_runs[p]] for p in (8, 16))
+    """The median of the p = 16 runs' steps to the light is above 1.5 times the p = 8 one
+    exactly when at most 2 of the 5 have reached it by that step: so the runs stop there
+    (about 1400 steps instead of 3600-4000). The opt-in check below adds that every p = 16
+    run gets there."""
+    bound = math.floor(1.5 * np.median([s["steps_to_light"] for s in light_runs[8]]))
+    p16 = [r.summary["steps_to_light"] for r in runs("light", "p=16", steps=bound)]
+    assert sum(s is not None for s in p16) <= 2, (bound, p16)
+
+
+@SLOW
+def test_stronger_potential_attraction_is_slower_and_gets_there(light_runs):
+    p8 = [s["steps_to_light"] for s in light_runs[8]]
+    p16 = [r.summary["steps_to_light"] for r in runs("light", "p=16")]
     assert all(s is not None for s in p16)
     assert np.median(p16) > 1.5 * np.median(p8)
 
@@ -66,14 +84,38 @@ def test_growth_absorbs_dormant_modules():
         assert (total == total[0]).all()  # nobody appears or vanishes
 
 
-def test_replication_splits_into_several_groups():
-    results = runs("replication")
+def _replication_splits(seeds, steps, at_least):
+    results = runs("replication", steps=steps, seeds=seeds)
     split = [r.summary["large_groups_final"] >= 2 for r in results]
-    assert sum(split) >= 4
+    assert sum(split) >= at_least
     assert all(r.summary["active_final"] > 2 * r.summary["modules_initial"] for r in results)
 
 
-def test_narrow_wall_gap_is_passed():
-    results = runs("wall_gap3")
+def test_replication_splits_early_on_two_seeds():
+    """Seeds 0 and 1, 800 steps: both have split and more than doubled (from step 500 on,
+    measured; seeds 2-4 split later). With the paper's w = 0.2 neither splits. The opt-in
+    check below adds the full 1500 steps and seeds 2-4."""
+    _replication_splits([0, 1], 800, 2)
+
+
+@SLOW
+def test_replication_splits_into_several_groups():
+    _replication_splits(SEEDS, None, 4)
+
+
+def _wall_gap3_is_passed(seeds):
+    results = runs("wall_gap3", seeds=seeds)
     assert all(r.summary["steps_to_light"] is not None for r in results)  # paper: 2522 steps
     assert all(r.summary["active_final"] == 89 for r in results)
+
+
+def test_narrow_wall_gap_is_passed_on_two_seeds():
+    """Seeds 0 and 1 (the light at step 1715 and 1446 of the wall 14 cells nearer, measured:
+    a nearer wall costs as much, since the group squeezes through either way). The opt-in
+    check below adds seeds 2-4."""
+    _wall_gap3_is_passed([0, 1])
+
+
+@SLOW
+def test_narrow_wall_gap_is_passed():
+    _wall_gap3_is_passed(SEEDS)
