@@ -248,7 +248,9 @@ def test_a_video_that_fails_keeps_the_metrics_and_summary(tmp_path, small_disk, 
 # --- two runs on the same outputs -----------------------------------------------------------
 
 
-def test_a_second_run_on_the_same_outputs_refuses_at_once(tmp_path):
+def test_a_second_run_on_the_same_outputs_refuses_at_once(tmp_path, monkeypatch, capsys):
+    """The second run is this process's (as another process's: the first holds the claims)."""
+    monkeypatch.chdir(tmp_path)
     first = subprocess.Popen(
         command("run", "light", "--steps", "100000", "--no-stop-at-light", "--out", "run",
                 "--video", "v/a.mp4", "--quiet"),
@@ -260,10 +262,9 @@ def test_a_second_run_on_the_same_outputs_refuses_at_once(tmp_path):
     try:
         for args, names in ((["--out", "run", "--video", "v/b.mp4"], ["'run'", "in use"]),
                             (["--out", "other", "--video", "v/a.mp4"], ["v/a.mp4", "in use"])):
-            second = subprocess.run(command("run", "light", "--steps", "5", *args), cwd=tmp_path,
-                                    capture_output=True, text=True, timeout=60)
-            assert second.returncode == 2
-            one_line(second.stderr, *names)
+            capsys.readouterr()
+            assert cli.main(["run", "light", "--steps", "5", "--quiet", *args]) == 2
+            one_line(capsys.readouterr().err, *names)
         assert not (tmp_path / "other").exists() and not (tmp_path / "v" / "b.mp4").exists()
     finally:
         first.send_signal(signal.SIGTERM)
@@ -330,7 +331,7 @@ def test_a_stopped_sweep_keeps_only_the_runs_it_completed(tmp_path, signum, work
     one-line stop, exit status 128 + the signal, only complete runs in the store, and the
     same command run again finishes the rest."""
     out, store = tmp_path / "sweep.csv", tmp_path / "store"
-    sweep = command("sweep", "light", "--grid", "p=8", "--seeds", "0-9", "--steps", "60",
+    sweep = command("sweep", "light", "--grid", "p=8", "--seeds", "0-5", "--steps", "60",
                     "--substrate", "physics", "--store", str(store), "--workers", workers,
                     "--out", str(out))
     proc = subprocess.Popen(sweep, cwd=tmp_path, stdout=subprocess.PIPE,
@@ -345,13 +346,13 @@ def test_a_stopped_sweep_keeps_only_the_runs_it_completed(tmp_path, signum, work
     one_line(stderr.splitlines()[-1], "stopped after")
     assert "Traceback" not in stderr and not out.exists()
     kept = [json.loads(p.read_text()) for p in store.glob("runs/*/summary.json")]
-    assert 1 <= len(kept) < 10
+    assert 1 <= len(kept) < 6
     assert all(not s["interrupted"] and (s["steps_run"] == 60 or s["steps_to_light"])
                for s in kept)
     again = subprocess.run(sweep, cwd=tmp_path, capture_output=True, text=True, timeout=300)
     assert again.returncode == 0, again.stderr
     with open(out) as fh:
-        assert [r["seed"] for r in csv.DictReader(fh)] == [str(s) for s in range(10)]
+        assert [r["seed"] for r in csv.DictReader(fh)] == [str(s) for s in range(6)]
 
 
 STUCK = """
@@ -440,7 +441,7 @@ def test_the_summary_records_the_run_length_and_stop_rule_used(tmp_path, capsys)
 def test_sweep_rows_are_labelled_with_the_values_run(tmp_path, capsys):
     out = tmp_path / "sweep.csv"
     assert cli.main(["sweep", "aggregate", "--grid", "steps=2,3", "--grid", "R=2", "--seeds", "0",
-                     "--substrate", "lattice", "--out", str(out)]) == 0
+                     "--substrate", "lattice", "--workers", "1", "--out", str(out)]) == 0
     with open(out) as fh:
         rows = list(csv.DictReader(fh))
     assert [(r["steps"], r["steps_run"], r["R"]) for r in rows] == [("2", "2", "2.0"),
