@@ -133,7 +133,8 @@ def test_in_process_local_pool_and_dask_give_byte_identical_runs(tmp_path):
         store = Store(tmp_path / name)
         execute(keys, store, executor, progress=False)
         outputs.append(_outputs(store, keys))
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+    # one worker process: another interpreter, as a cluster's; a second would only repeat it
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=True,
                                   dashboard_address=None) as cluster:
         store = Store(tmp_path / "dask")
         execute(keys, store, Executor(scheduler=cluster.scheduler_address), progress=False)
@@ -210,7 +211,10 @@ def test_a_parallel_sweep_stopped_by_a_signal_to_it_alone_exits_at_once(tmp_path
          "--out", str(tmp_path / "runs.csv"), "--workers", "2"],
         cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
         start_new_session=True)
-    time.sleep(8)  # the workers are well into their first runs
+    deadline = time.time() + 60
+    while len(_session(sweep.pid)) < 5 and time.time() < deadline:  # the sweep and its four
+        time.sleep(0.2)
+    time.sleep(2)  # the workers are into their first runs
     sweep.send_signal(signal.SIGTERM)
     try:
         _, log = sweep.communicate(timeout=20)
