@@ -115,9 +115,16 @@ def assert_moves_as_one_at_a_time(world, build_seed, step_seed, steps):
     assert compiled.moved > 0
 
 
-@pytest.mark.parametrize("params", [dict(), dict(q=0.2, light=False, R=4), dict(wall=True, r=3),
+#: Dormant modules on a 40 x 40 area (about 250 of them at q = 0.2, instead of about 2000 on
+#: the whole lattice, which the one-at-a-time loop walks in Python); the unused light and wall
+#: keys must fit it.
+GROWTH = dict(q=0.2, light=False, R=4, width=40, height=40, start=[20, 20], light_source=[5, 20],
+              wall_x=[1, 5], wall_gap_centre=20)
+
+
+@pytest.mark.parametrize("params", [dict(), GROWTH, dict(wall=True, r=3),
                                     dict(compat="program"),
-                                    dict(compat="program", q=0.2, light=False, R=4),
+                                    dict(compat="program", **GROWTH),
                                     dict(compat="program", revisit=False, wall=True),
                                     dict(sweep_order="program", candidate="program"),
                                     dict(sweep_order="program", revisit=True, guard="program_scan")])
