@@ -59,7 +59,8 @@ def test_bad_input_is_one_line_exit_2_nothing_written(tmp_path, args, names):
 def test_sweep_writes_one_row_per_run(tmp_path, capsys):
     out = tmp_path / "sweep.csv"
     assert cli.main(["sweep", "aggregate", "--grid", "p=0,8", "--seeds", "0-1", "--steps", "5",
-                     "--substrate", "lattice", "--out", str(out), "--store", str(tmp_path / "store")]) == 0
+                     "--substrate", "lattice", "--workers", "1", "--out", str(out),
+                     "--store", str(tmp_path / "store")]) == 0
     with open(out) as fh:
         rows = list(csv.DictReader(fh))
     # labelled with the values the runs used (p is a number: 0.0)
@@ -73,7 +74,7 @@ def test_sweep_sets_the_substrates_side_by_side(tmp_path, capsys):
     # the light 10 cells from the group: both substrates reach it within a few dozen steps
     assert cli.main(["sweep", "light", "--grid", "p=8", "--seeds", "1-2", "--steps", "300",
                      "--set", "light_source=[70,51]", "--substrate", "lattice,physics",
-                     "--out", str(out), "--store", str(tmp_path / "store")]) == 0
+                     "--workers", "1", "--out", str(out), "--store", str(tmp_path / "store")]) == 0
     with open(out) as fh:
         rows = list(csv.DictReader(fh))
     assert [(r["substrate"], r["seed"]) for r in rows] == [
@@ -87,19 +88,21 @@ def test_sweep_sets_the_substrates_side_by_side(tmp_path, capsys):
 
 
 def test_same_seed_same_bytes_in_two_processes(tmp_path):
-    outputs = []
-    for name in ("a", "b"):
+    """A run in a fresh interpreter and the same run in this one (which has run others before
+    it): the same bytes; another seed, other bytes."""
+    def in_this_process(name, seed):
         out = tmp_path / name
-        subprocess.run([sys.executable, "-m", "physswarm.cli.main", "run", "growth", "--substrate",
-                        "lattice", "--steps", "60", "--seed", "11", "--quiet", "--out", str(out)],
-                       check=True, cwd=tmp_path)
-        outputs.append(((out / "summary.json").read_bytes(), (out / "metrics.csv").read_bytes()))
-    assert outputs[0] == outputs[1]
-    other = tmp_path / "c"
+        assert cli.main(["run", "growth", "--substrate", "lattice", "--steps", "60", "--seed",
+                         seed, "--quiet", "--out", str(out)]) == 0
+        return (out / "summary.json").read_bytes(), (out / "metrics.csv").read_bytes()
+
+    out = tmp_path / "a"
     subprocess.run([sys.executable, "-m", "physswarm.cli.main", "run", "growth", "--substrate",
-                    "lattice", "--steps", "60", "--seed", "12", "--quiet", "--out", str(other)],
+                    "lattice", "--steps", "60", "--seed", "11", "--quiet", "--out", str(out)],
                    check=True, cwd=tmp_path)
-    assert (other / "metrics.csv").read_bytes() != outputs[0][1]
+    fresh = (out / "summary.json").read_bytes(), (out / "metrics.csv").read_bytes()
+    assert in_this_process("b", "11") == fresh
+    assert in_this_process("c", "12")[1] != fresh[1]
 
 
 def test_the_help_loads_no_simulation_or_analysis():

@@ -77,7 +77,7 @@ def test_the_sweep_table_and_csv_name_the_controller(tmp_path, capsys):
     out = tmp_path / "one.csv"
     assert main(["sweep", "light", "--grid", "p=0,8", "--controller", "turing", "--seeds", "0",
                  "--steps", "3", "--substrate", "lattice", *(a for s in SMALL for a in ("--set", s)),
-                 "--out", str(out), "--store", str(tmp_path / "store")]) == 0
+                 "--workers", "1", "--out", str(out), "--store", str(tmp_path / "store")]) == 0
     table = capsys.readouterr().out.splitlines()
     assert table[0].split()[:3] == ["point", "substrate", "controller"]
     assert all(line.split()[2] == "turing" for line in table[1:3])

@@ -42,7 +42,8 @@ def battery_store(tmp_path_factory):
     """A store that holds every run of a small battery (the quick claims, one seed each, on
     the lattice), and the arguments that ran it."""
     store = tmp_path_factory.mktemp("battery") / "store"
-    args = ["validate", "--quick", "--seeds", "1", "--no-videos", "--substrate", "lattice"]
+    args = ["validate", "--quick", "--seeds", "1", "--no-videos", "--substrate", "lattice",
+            "--workers", "1"]  # in this process: no pool whose workers each compile numba
     assert cli.main([*args, "--store", str(store), "--out", str(store.parent / "report")]) == 0
     return store, args
 
