@@ -52,11 +52,6 @@ KEYS: dict[str, Key] = {
 }
 
 
-def faces_of(bits: np.ndarray) -> np.ndarray:
-    """(n,) face bits (`turing.face_bits`) as (n, 6) booleans."""
-    return (np.asarray(bits)[:, None] >> np.arange(FACES)) & 1 == 1
-
-
 def recalled(words: np.ndarray, recall: int) -> tuple[np.ndarray, np.ndarray]:
     """(occupied, linked) face bits seen in any of the `recall` sensings in `words`."""
     occupied = np.zeros(words.shape, dtype=np.int64)
@@ -79,8 +74,8 @@ def guarded_view(view: FaceView, words: np.ndarray, recall: int) -> FaceView:
     sensing (and not blocked now) is occupied, and two such neighbours side by side touch if
     they touch now or did in a remembered sensing."""
     occupied_bits, linked_bits = recalled(words, recall)
-    occupied = view.occupied | (faces_of(occupied_bits) & ~view.blocked)
-    linked = (view.linked | faces_of(linked_bits)) & occupied & occupied[:, NEXT_FACE]
+    occupied = view.occupied | (turing.faces_of(occupied_bits) & ~view.blocked)
+    linked = (view.linked | turing.faces_of(linked_bits)) & occupied & occupied[:, NEXT_FACE]
     return dataclasses.replace(view, occupied=occupied, linked=linked)
 
 
@@ -111,8 +106,8 @@ class TolerantController(turing.TuringController):
     def moves(self, view: FaceView, channel: MessageChannel, own_potential: np.ndarray,
               noise: np.ndarray) -> np.ndarray:
         """Step 5: the target chosen on the remembered faces (`guarded_view`) and kept if the
-        guard allows it on what is sensed now too; the force on what is sensed now (as
-        `turing.choose_moves`)."""
+        guard allows it on what is sensed now too; the force on what is sensed now
+        (`turing.choose_moves`)."""
         words = self._words(view)
         if words is None:
             return super().moves(view, channel, own_potential, noise)
@@ -120,12 +115,7 @@ class TolerantController(turing.TuringController):
         target = turing.choose_target(guarded_view(view, words, self.recall), noise, prm)
         sensed = turing.allowed_targets(view, prm.guard)
         target = np.where((sensed >> np.maximum(target, 0)) & 1 == 1, target, -1)
-        neighbour_potential, heard = channel.read(view)
-        force = turing.move_force(view, own_potential, neighbour_potential, heard,
-                                  np.maximum(target, 0), noise[:, 1], prm)
-        may_move = target >= 0 if prm.force_division == "program" else (target >= 0) & (
-            own_potential > 0)
-        faces = np.where(may_move & (force > 0), target, -1)
+        faces = turing.choose_moves(view, channel, own_potential, noise, prm, target)
         view.memory.write(remembered(words, view, self.recall))
         return faces
 

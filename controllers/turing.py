@@ -1,9 +1,10 @@
 """Ishida's neighbour-only Turing-pattern controller, vectorised over modules.
 
 Every function here is one piece of the module program of the paper (described in the
-documentation's explanation page, docs/explanation/discrete-model.md). Each reads only a `FaceView` (what is on the module's six
-faces, its light sensing) and the module's own state, and draws its randomness from the numpy
-`Generator` it is handed. The same code drives the hex lattice and the Pymunk disks.
+documentation's explanation page, docs/explanation/discrete-model.md). Each reads only a
+`FaceView` (what is on the module's six faces, its light sensing) and the module's own state,
+and draws its randomness from the numpy `Generator` it is handed. The same code drives the
+hex lattice and the Pymunk disks.
 
 No module has a name or number here: every per-module array (token counts, potentials,
 draws) is one row per row of the view handed in, in its order. What a neighbour sends arrives
@@ -208,9 +209,14 @@ def face_bits(faces: np.ndarray) -> np.ndarray:
     return np.packbits(faces, axis=1, bitorder="little")[:, 0].astype(np.intp)
 
 
+def faces_of(bits: np.ndarray) -> np.ndarray:
+    """(n,) face bits (`face_bits`) as (n, 6) booleans."""
+    return (np.asarray(bits)[:, None] >> np.arange(FACES)) & 1 == 1
+
+
 def _tabulate_face_choice() -> tuple[np.ndarray, np.ndarray]:
     """For each 6-bit face set: its size, and its faces in order (-1 padded)."""
-    sets = (np.arange(64)[:, None] >> np.arange(FACES)) & 1 == 1
+    sets = faces_of(np.arange(64))
     nth = np.full((64, FACES), -1, dtype=np.int64)
     for bits, faces in enumerate(sets):
         listed = np.flatnonzero(faces)
@@ -424,13 +430,14 @@ def choose_target(view: FaceView, noise: np.ndarray, params: TuringParams) -> np
 
 
 def choose_moves(view: FaceView, channel: MessageChannel, own: np.ndarray, noise: np.ndarray,
-                 params: TuringParams) -> np.ndarray:
+                 params: TuringParams, target: np.ndarray | None = None) -> np.ndarray:
     """The face each module of the view moves through this step, -1 if it stays.
 
     `own` is each row's own potential (the neighbours' arrive by face through `channel`);
-    `noise` is `draw_move_noise` for the view's rows.
+    `noise` is `draw_move_noise` for the view's rows. `target`: the faces the modules would
+    move through (-1: none), when a rule chose them otherwise than `choose_target`.
     """
-    target = choose_target(view, noise, params)
+    target = choose_target(view, noise, params) if target is None else target
     has_target = target >= 0
     neighbour_potential, heard = channel.read(view)
     force = move_force(view, own, neighbour_potential, heard, np.maximum(target, 0),

@@ -193,8 +193,9 @@ class _Locality:
         broadcast[at.label[modules]] = self.potential[at.ident[modules]]
         own = at.ident[cells]
         return routed_view(at.label[cells], np.where(active, at.label[around], -1),
-                           self.rank[own], broadcast, memory, blocked=(there == WALL) | (there == DORMANT),
-                           wall=there == WALL, linked=active & active[:, NEXT_FACE],
+                           self.rank[own], broadcast, memory,
+                           blocked=(there == WALL) | (there == DORMANT), wall=there == WALL,
+                           linked=active & active[:, NEXT_FACE],
                            light_dir=self.light_dir[own], light=self.light[own])
 
     def draws(self, cells: np.ndarray, at: _Arrangement, method: str) -> PerModuleDraws:

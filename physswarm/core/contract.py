@@ -22,7 +22,7 @@ import numpy as np
 
 from physswarm.core.keys import Key
 from physswarm.core.snapshot import Scene, Snapshot
-from physswarm.core.view import FACES, FaceView
+from physswarm.core.view import FACES, FaceView, memory_words
 
 
 class Exchange(Protocol):
@@ -349,7 +349,7 @@ class CheckedController:
         self.name, self.KEYS = getattr(controller, "name", label), controller.KEYS
         self.noise_columns: int | None = None  # of the first draw_move_noise: every one's
         self.idle_potential = float(getattr(controller, "idle_potential", 0.0))
-        self.MEMORY_WORDS = int(getattr(controller, "MEMORY_WORDS", 0))
+        self.MEMORY_WORDS = memory_words(controller)
 
     @classmethod
     def build(cls, controller_class: type, params: dict, label: str) -> "CheckedController":

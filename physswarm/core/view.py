@@ -133,8 +133,8 @@ class Memory:
 
     @classmethod
     def of_controller(cls, controller, n_modules: int) -> "Memory | None":
-        """The memory `controller` declares (its ``MEMORY_WORDS``), None if it keeps none."""
-        words = int(getattr(controller, "MEMORY_WORDS", 0))
+        """The memory `controller` declares (`memory_words`), None if it keeps none."""
+        words = memory_words(controller)
         return cls(n_modules, words) if words > 0 else None
 
     def rows(self, modules: np.ndarray) -> "RowMemory":
@@ -158,6 +158,12 @@ class RowMemory:
         """Keep `values` ((n, words), or (n,) for one word) as the rows' memory."""
         self._words[self._modules] = np.asarray(values, dtype=np.int64).reshape(
             len(self._modules), -1)
+
+
+def memory_words(controller) -> int:
+    """The integers per module `controller` keeps (its ``MEMORY_WORDS``; 0 if it declares
+    none)."""
+    return int(getattr(controller, "MEMORY_WORDS", 0))
 
 
 def memory_rows(memory: Memory | None, modules: np.ndarray) -> RowMemory | None:

@@ -36,7 +36,7 @@ import numpy as np
 from physswarm.core.contract import MessageChannel, Rounds, deliver, routed_senders
 from physswarm.core.geometry import NEXT_FACE
 from physswarm.core.keys import Key, one_of
-from physswarm.core.view import LIGHT_LIT, LIGHT_NONE, LIGHT_SHADOWED, FaceView
+from physswarm.core.view import LIGHT_LIT, LIGHT_NONE, LIGHT_SHADOWED, FaceView, memory_words
 
 _number = (int, float)
 
@@ -219,7 +219,7 @@ class HardwareController:
         self.inner, self.hardware = controller, hardware
         self.name, self.KEYS = controller.name, controller.KEYS
         self.idle_potential = float(getattr(controller, "idle_potential", 0.0))
-        self.MEMORY_WORDS = int(getattr(controller, "MEMORY_WORDS", 0))
+        self.MEMORY_WORDS = memory_words(controller)
 
     def dormant_steps(self, view: FaceView, pick: np.ndarray) -> np.ndarray:
         hw = self.hardware

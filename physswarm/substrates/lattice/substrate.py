@@ -26,7 +26,8 @@ from physswarm.core.contract import MessageChannel, PerfectChannel, control_step
 from physswarm.core.geometry import NEXT_FACE, HexGrid
 from physswarm.scenario.layout import start_cells
 from physswarm.core.snapshot import Scene, Snapshot
-from physswarm.core.view import LIGHT_LIT, LIGHT_NONE, LIGHT_SHADOWED, FaceView, Memory, routed_view
+from physswarm.core.view import (LIGHT_LIT, LIGHT_NONE, LIGHT_SHADOWED, FaceView, Memory,
+                                  routed_view)
 from physswarm.scenario.world import World
 
 #: A module this close to the light source's centre is on its cell or one of the six around it.
