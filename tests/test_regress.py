@@ -404,18 +404,19 @@ def test_a_malformed_suite_is_one_line_naming_the_scenario_and_the_key(entry, pr
 
 
 def test_the_command_line_exact_check_exits_0_when_identical_and_1_at_a_difference(
-        small_baseline, tmp_path):
-    """In a process of its own, as CI runs it (PYTHONPATH: this file's controllers)."""
-    args = [sys.executable, "-m", "physswarm", "regress", "check", "--baseline",
-            str(small_baseline), "--substrate", "lattice", "--workers", "1", "--store",
-            str(tmp_path / "store"), "--same-seeds"]
-    env = {**os.environ, "PYTHONPATH": str(Path(__file__).parent)}
-    same = subprocess.run(args, capture_output=True, text=True, env=env)
+        small_baseline, tmp_path, capsys):
+    """Identical: in a process of its own, as CI runs it; a difference: the same command in
+    this process (its exit status is main's return)."""
+    args = ["regress", "check", "--baseline", str(small_baseline), "--substrate", "lattice",
+            "--workers", "1", "--store", str(tmp_path / "store"), "--same-seeds"]
+    env = {**os.environ, "PYTHONPATH": str(Path(__file__).parent)}  # this file's controllers
+    same = subprocess.run([sys.executable, "-m", "physswarm", *args], capture_output=True,
+                          text=True, env=env)
     assert same.returncode == 0 and "all 2 runs identical" in same.stdout, same.stderr
-    changed = subprocess.run([*args, "--controller", "test_regress:OneChangedMove"],
-                             capture_output=True, text=True, env=env)
-    assert changed.returncode == 1, changed.stderr
-    assert "1 of 2 runs differ" in changed.stdout or "2 of 2 runs differ" in changed.stdout
+    capsys.readouterr()
+    assert main([*args, "--controller", "test_regress:OneChangedMove"]) == 1
+    printed = capsys.readouterr().out
+    assert "1 of 2 runs differ" in printed or "2 of 2 runs differ" in printed
 
 
 def test_the_report_is_a_table_with_a_line_per_metric_and_a_verdict_line(unchanged_check):
