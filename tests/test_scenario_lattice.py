@@ -52,10 +52,14 @@ def test_without_potential_attraction_faster_and_ragged(light_runs):
 def test_stronger_potential_attraction_is_slower(light_runs):
     """The median of the p = 16 runs' steps to the light is above 1.5 times the p = 8 one
     exactly when at most 2 of the 5 have reached it by that step: so the runs stop there
-    (about 1400 steps instead of 3600-4000). The opt-in check below adds that every p = 16
-    run gets there."""
+    (about 1500 steps instead of 3600-4000), and no more are run once 3 have not reached it.
+    The opt-in check below adds that every p = 16 run gets there."""
     bound = math.floor(1.5 * np.median([s["steps_to_light"] for s in light_runs[8]]))
-    p16 = [r.summary["steps_to_light"] for r in runs("light", "p=16", steps=bound)]
+    p16 = []
+    for seed in SEEDS:
+        if sum(s is None for s in p16) == 3:
+            break
+        p16.append(runs("light", "p=16", steps=bound, seeds=[seed])[0].summary["steps_to_light"])
     assert sum(s is not None for s in p16) <= 2, (bound, p16)
 
 
