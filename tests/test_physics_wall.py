@@ -1,6 +1,7 @@
-"""The wall-gap scenarios on the physics substrate: a reduced group passes the opening, over five
-seeds (the full-size check is opt-in, PHYSSWARM_SLOW=1). In a file of its own so that it runs
-beside the other physics scenarios (tests/test_physics_scenarios.py), not after them."""
+"""The wall-gap scenarios on the physics substrate: a reduced group passes the opening (the
+5-wide one over five seeds, the 3-wide one on two; five seeds and the full size are opt-in,
+PHYSSWARM_SLOW=1). In a file of its own so that it runs beside the other physics scenarios
+(tests/test_physics_scenarios.py), not after them."""
 
 from __future__ import annotations
 
