@@ -49,14 +49,13 @@ class Bonds:
         keys = _new_keys(np.asarray(pairs, dtype=np.int64), self.n, self.keys)
         if keys.size == 0:
             return
-        new = np.stack([keys // self.n, keys % self.n], axis=1)
-        springs = [pymunk.DampedSpring(self.bodies[a], self.bodies[b], (0, 0), (0, 0),
-                                       self.rest, self.stiffness, self.damping) for a, b in new]
+        bodies, n = self.bodies, self.n
+        springs = [pymunk.DampedSpring(bodies[key // n], bodies[key % n], (0, 0), (0, 0),
+                                       self.rest, self.stiffness, self.damping)
+                   for key in keys.tolist()]
         self.space.add(*springs)
         self._spring_of.update(zip(keys.tolist(), springs))
-        at = np.searchsorted(self.keys, keys)
-        self.keys = np.insert(self.keys, at, keys)
-        self.pairs = np.insert(self.pairs, at, new, axis=0)
+        self.keys, self.pairs = _merged(self.keys, keys, n)
 
     def remove(self, mask: np.ndarray) -> int:
         """Unlatch the bonds where `mask` (over `pairs`) is True; returns how many."""
@@ -126,3 +125,22 @@ def _new_keys(pairs, n, keys):
         found[count] = key
         count += 1
     return np.unique(found[:count])
+
+
+@numba.njit(cache=True)
+def _merged(keys, new, n):
+    """The sorted `keys` with the sorted `new` ones (none of them among `keys`) merged in, and
+    the module pairs (key // n, key % n) of the result: the bond table after `Bonds.add`."""
+    merged = np.empty(keys.size + new.size, dtype=np.int64)
+    i = j = 0
+    for k in range(merged.size):
+        if j == new.size or (i < keys.size and keys[i] < new[j]):
+            merged[k] = keys[i]
+            i += 1
+        else:
+            merged[k] = new[j]
+            j += 1
+    pairs = np.empty((merged.size, 2), dtype=np.int64)
+    for k in range(merged.size):
+        pairs[k, 0], pairs[k, 1] = merged[k] // n, merged[k] % n
+    return merged, pairs

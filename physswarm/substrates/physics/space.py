@@ -95,36 +95,42 @@ class Bodies:
         module_of = {body.id: i for i, body in enumerate(bodies)}
         # the records also hold the static body (walls); it gets no force
         self._records = native.size
-        self._order = np.array([r for r, b in enumerate(native) if int(b) in module_of])
-        if [module_of[int(native[r])] for r in self._order] != list(range(self.n)):
+        records = [r for r, b in enumerate(native) if int(b) in module_of]
+        # the modules' records are consecutive (bodies added at once, in module order), so
+        # module order is a slice of the records: reads and writes need no gather
+        if ([module_of[int(native[r])] for r in records] != list(range(self.n))
+                or records != list(range(records[0], records[0] + self.n))):
             raise RuntimeError("Pymunk's body order does not match the modules")
-        if np.array_equal(self._order, np.arange(self._order[0], self._order[0] + self.n)):
-            self._order = slice(self._order[0], self._order[0] + self.n)  # no gather needed
+        self._order = slice(records[0], records[0] + self.n)
         self._buf = batch.Buffer()
         self._force = np.zeros(2 * self._records)
         self._force_buf = batch.Buffer()
         self._force_buf.set_float_buf(self._force)
+        self._module_force = self._force.reshape(self._records, 2)[self._order]  # a view
 
-    def _read(self, fields) -> list[np.ndarray]:
-        """Copies of the given fields of every module, in module order and field order."""
+    def _records_of(self, fields) -> tuple[np.ndarray, list[tuple[int, int]]]:
+        """A copy of the modules' records of the given fields, and each field's columns."""
         self._buf.clear()
         batch.get_space_bodies(self.space, fields, self._buf)
         stride, columns = _layout(fields)
         rec = np.frombuffer(self._buf.float_buf(), dtype=np.float64)
-        rec = rec.reshape(self._records, stride)[self._order]
-        return [rec[:, start:start + width].copy() for start, width in columns]
+        return rec.reshape(self._records, stride)[self._order].copy(), columns
 
     def state(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(positions (n, 2), velocities (n, 2), angles (n,)) in module order, copies."""
-        positions, velocities, angles = self._read(self._STATE)
+        """(positions (n, 2), velocities (n, 2), angles (n,)) in module order, each a
+        contiguous array of its own."""
+        rec, columns = self._records_of(self._STATE)
+        positions, velocities, angles = (np.ascontiguousarray(rec[:, start:start + width])
+                                         for start, width in columns)
         return positions, velocities, angles[:, 0]
 
     def motion(self) -> tuple[np.ndarray, np.ndarray]:
-        """(positions, velocities): what the thrust control reads every substep."""
-        positions, velocities = self._read(self._MOTION)
-        return positions, velocities
+        """(positions, velocities): what the thrust control reads every substep, as views of
+        one copy (the kernels that read them take strided arrays)."""
+        rec, ((p, pw), (v, vw)) = self._records_of(self._MOTION)
+        return rec[:, p:p + pw], rec[:, v:v + vw]
 
     def set_forces(self, force: np.ndarray) -> None:
         """Apply `force` (n, 2, module order) for the next substep (Pymunk clears it after)."""
-        self._force.reshape(self._records, 2)[self._order] = force
+        self._module_force[:] = force
         batch.set_space_bodies(self.space, self._FORCE, self._force_buf)
