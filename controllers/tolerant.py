@@ -18,9 +18,9 @@ itself may have moved since), and a face it filled can join two runs of neighbou
 which would let a real bridge go. With both readings required, a stale memory can only refuse
 a move, never allow one the present sensing refuses; so a module keeps its memory when it
 moves (forgetting on a move was tried, and so was waiting after a move until the memory is
-all of the new place: see the documentation's explanation of the tolerant controller). The
-potentials, the force and everything else are the paper's rule on what the module senses
-now; with recall = 0 it is the paper's rule exactly.
+all of the new place: docs/explanation/tolerant-controller.md). The potentials, the force
+and everything else are the paper's rule on what the module senses now; with recall = 0 it
+is the paper's rule exactly.
 
 What it costs: one integer of memory per module, no message. A module's memory is its own
 (`physswarm.core.view.RowMemory`): no identity, coordinate or count enters it.

@@ -1,11 +1,22 @@
-"""The tolerant controller: a missed neighbour no longer lets a bridge go."""
+"""The tolerant controller: a missed neighbour no longer lets a bridge go; against its
+committed baseline; and, over seeds, a group that holds where the paper's rule splits."""
+
+import os
+from pathlib import Path
 
 import numpy as np
+import pytest
+from scipy.stats import mannwhitneyu
 
 from physswarm.controllers.tolerant import TolerantController
 from physswarm.controllers.turing import TuringController
 from physswarm.core.contract import PerfectChannel
 from physswarm.core.view import Memory, routed_view
+from physswarm.runner.run import run
+from physswarm.scenario import world as worlds
+from physswarm.testing import assert_no_regression
+
+BASELINE = Path(__file__).parent / "baselines" / "tolerant-quick.json"
 
 #: World keys of both controllers, the random force off (the decision is the guard's alone).
 PARAMS = {key: spec.default for key, spec in TolerantController.KEYS.items()} | {"r": 0.0}
@@ -66,3 +77,48 @@ def test_with_recall_0_and_on_a_safe_spot_it_moves_as_the_paper_s_rule():
             views = [one_module(one_run, memory), one_module(one_run, memory)]
             assert decide(tolerant, views, noise) == expected
     assert moved >= 3  # the paper's rule does move from this spot
+
+
+def test_a_view_of_no_modules_reads_and_writes_no_memory():
+    """The disks ask for the moves of no module when none may move in a round."""
+    tolerant = TolerantController(PARAMS)
+    memory = Memory.of_controller(tolerant, 3)
+    view = routed_view(np.zeros(0, int), np.zeros((0, 6), int), np.zeros(3, int), np.ones(3),
+                       memory, blocked=np.zeros((0, 6), bool), wall=np.zeros((0, 6), bool),
+                       linked=np.zeros((0, 6), bool), light_dir=np.zeros((0, 2)),
+                       light=np.zeros(0, np.int8))
+    noise = tolerant.draw_move_noise(np.random.default_rng(0), 0)
+    assert tolerant.moves(view, PerfectChannel(), np.zeros(0), noise).shape == (0,)
+    assert tolerant.potentials(view, PerfectChannel(), np.random.default_rng(0)).shape == (0,)
+
+
+#: The quick suite's small light case: 37 modules, 14 cells from the light.
+SMALL_LIGHT = ["R=3", "width=30", "height=20", "start=[24,10]", "light_source=[10,10]"]
+
+
+def largest_share(controller: str, seed: int) -> float:
+    world = worlds.load("light", [*SMALL_LIGHT, "face_miss_rate=0.2", "stop_at_light=false",
+                                  f"controller={controller}"])
+    return run(world, substrate="lattice", seed=seed, steps=600).summary[
+        "largest_group_share_final"]
+
+
+def test_with_a_fifth_of_the_faces_missed_the_group_holds_where_turing_splits():
+    """Seeds 0-7, lattice, 600 steps: the largest group's share at the end is higher with
+    tolerant (one-sided Mann-Whitney) and at least 0.9 (holds) in 6 of the 8 seeds; the
+    paper's rule, with the same misses, holds in at most half of them (3 of 8 when written;
+    tolerant 8 of 8)."""
+    seeds = range(8)
+    tolerant = [largest_share("tolerant", seed) for seed in seeds]
+    paper = [largest_share("turing", seed) for seed in seeds]
+    assert mannwhitneyu(tolerant, paper, alternative="greater").pvalue < 0.01, (tolerant, paper)
+    assert sum(share >= 0.9 for share in tolerant) >= 6, tolerant
+    assert sum(share >= 0.9 for share in paper) <= 4, paper
+
+
+@pytest.mark.parametrize("substrate", [
+    "lattice", pytest.param("physics", marks=pytest.mark.skipif(
+        not os.environ.get("PHYSSWARM_SLOW"), reason="opt-in: PHYSSWARM_SLOW=1"))])
+def test_tolerant_passes_its_committed_baseline(substrate, tmp_path):
+    assert_no_regression(BASELINE, controller="tolerant", substrates=[substrate],
+                         store=tmp_path / "store")

@@ -157,7 +157,7 @@ class RowMemory:
     def write(self, values: np.ndarray) -> None:
         """Keep `values` ((n, words), or (n,) for one word) as the rows' memory."""
         self._words[self._modules] = np.asarray(values, dtype=np.int64).reshape(
-            len(self._modules), -1)
+            len(self._modules), self._words.shape[1])
 
 
 def memory_words(controller) -> int:
