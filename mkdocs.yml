@@ -66,6 +66,7 @@ nav:
       - Which physics settings the results need: explanation/physics-settings.md
       - The published program and its twin: explanation/program-twin.md
       - The hardware model: explanation/hardware.md
+      - The tolerant controller: explanation/tolerant-controller.md
       - The run store's keys: explanation/run-store.md
       - Regression verdicts: explanation/regression.md
   - Results:
@@ -73,4 +74,5 @@ nav:
       - Validation battery: results/battery.md
       - Twin and ablation: results/twin.md
       - Robustness curves: results/robustness.md
+      - "Robustness: tolerant against turing": results/robustness-controllers.md
       - Performance: results/performance.md

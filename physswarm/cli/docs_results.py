@@ -260,7 +260,10 @@ def robustness_page(folder: Path, command: str, out: Path) -> str:
     from physswarm.analysis import robustness as curves
     from physswarm.core.metrics import HOLDS_SHARE
 
-    return ("# Robustness curves\n\nEach imperfection of [the hardware model]"
+    controllers = sorted({controller for _, controller in found if controller})
+    title = "Robustness curves" + (f": {' against '.join(controllers)}"
+                                   if len(controllers) > 1 else "")
+    return (f"# {title}\n\nEach imperfection of [the hardware model]"
             "(../explanation/hardware.md) over its levels, from perfect hardware on. A claim "
             f"holds at a level when at least {curves.HOLDS_FRACTION:.0%} of the seeds meet it: "
             "*reaches the light*; *one group*, ending as one group of active modules; *round*, "
