@@ -109,18 +109,19 @@ class Bodies:
         self._module_force = self._force.reshape(self._records, 2)[self._order]  # a view
 
     def _records_of(self, fields) -> tuple[np.ndarray, list[tuple[int, int]]]:
-        """A copy of the modules' records of the given fields, and each field's columns."""
+        """The modules' records of the given fields, a view of the read buffer (valid until
+        the next read), and each field's columns."""
         self._buf.clear()
         batch.get_space_bodies(self.space, fields, self._buf)
         stride, columns = _layout(fields)
         rec = np.frombuffer(self._buf.float_buf(), dtype=np.float64)
-        return rec.reshape(self._records, stride)[self._order].copy(), columns
+        return rec.reshape(self._records, stride)[self._order], columns
 
     def state(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(positions (n, 2), velocities (n, 2), angles (n,)) in module order, each a
-        contiguous array of its own."""
+        contiguous copy of its own."""
         rec, columns = self._records_of(self._STATE)
-        positions, velocities, angles = (np.ascontiguousarray(rec[:, start:start + width])
+        positions, velocities, angles = (rec[:, start:start + width].copy()
                                          for start, width in columns)
         return positions, velocities, angles[:, 0]
 
@@ -128,6 +129,7 @@ class Bodies:
         """(positions, velocities): what the thrust control reads every substep, as views of
         one copy (the kernels that read them take strided arrays)."""
         rec, ((p, pw), (v, vw)) = self._records_of(self._MOTION)
+        rec = rec.copy()
         return rec[:, p:p + pw], rec[:, v:v + vw]
 
     def set_forces(self, force: np.ndarray) -> None:
