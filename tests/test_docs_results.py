@@ -184,7 +184,11 @@ def test_the_performance_page_holds_each_benchmarks_output_with_its_command(tmp_
     assert "## bench_lattice\n\nLattice speed.\n\n    python tests/benchmarks/bench_lattice.py" in text
     assert "```text\ncase  ms/step\nstandard  1.170\n```" in text
     assert "**It failed (exit status 1).**" in text
-    assert "| measured at commit | abc123 |" in text
+    assert "| measured at commit | abc123 |" in text and "compared with" not in text
+    record["against"] = "/old/venv/bin/python"
+    (folder / "benchmarks.json").write_text(json.dumps(record))
+    assert main(["docs", "performance", str(folder), "--out", str(page)]) == 0
+    assert "| compared with | `/old/venv/bin/python` |" in page.read_text()
     (folder / "benchmarks.json").write_text("{}")
     assert main(["docs", "performance", str(folder), "--out", str(tmp_path / "p2.md")]) == 2
     assert "run_all.py" in capsys.readouterr().err and not (tmp_path / "p2.md").exists()

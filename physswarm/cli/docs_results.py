@@ -302,7 +302,9 @@ def performance_page(folder: Path) -> str:
             "lattice runs its moves](../explanation/lattice-moves.md).\n\n" + "\n".join(sections)
             + provenance(f"the folder `{folder.name}/` that `tests/benchmarks/run_all.py` wrote",
                          [("measured at commit", str(record.get("commit"))),
-                          ("measured on", str(record.get("machine")))]))
+                          ("measured on", str(record.get("machine")))]
+                         + ([("compared with", f"`{record['against']}`")]
+                            if record.get("against") else [])))
 
 
 # --- writing a page --------------------------------------------------------------------------

@@ -1,12 +1,15 @@
 """Run the benchmarks the performance page quotes, one after another, and keep what each printed.
 
     python tests/benchmarks/run_all.py --out bench/ [--only bench_lattice bench_video]
+        [--against ../old/.venv/bin/python]
     physswarm docs performance bench/ --out docs/results/performance.md
 
 Writes DIR/NAME.txt (a benchmark's standard output) and DIR/benchmarks.json: each benchmark's
 command, what it measures (its docstring's first paragraph), when it started, how long it took
 and its exit status, with the commit and the machine. Run it on a quiet machine: every figure
-is a time. A benchmark that fails is recorded as failed, and the others still run.
+is a time. A benchmark that fails is recorded as failed, and the others still run. With
+``--against PYTHON`` the physics benchmark also measures that interpreter's checkout (the code
+before a change) in turns with this one and prints the ratios; the record names it.
 """
 
 from __future__ import annotations
@@ -70,11 +73,16 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--out", type=Path, required=True)
     parser.add_argument("--only", nargs="+", choices=[name for name, _ in BENCHMARKS])
+    parser.add_argument("--against", metavar="PYTHON",
+                        help="another checkout's interpreter for the physics benchmark to "
+                             "compare with, side by side")
     args = parser.parse_args()
     args.out.mkdir(parents=True, exist_ok=True)
-    found = [run(name, extra, args.out) for name, extra in BENCHMARKS
+    against = {"bench_physics": ["--against", args.against]} if args.against else {}
+    found = [run(name, extra + against.get(name, []), args.out) for name, extra in BENCHMARKS
              if not args.only or name in args.only]
-    record = {"commit": commit(), "machine": machine(), "benchmarks": found}
+    record = {"commit": commit(), "machine": machine(), "benchmarks": found,
+              "against": args.against}
     (args.out / "benchmarks.json").write_text(json.dumps(record, indent=2) + "\n")
     for b in found:
         print(f"{b['name']}: {'done' if b['status'] == 0 else 'FAILED'} in {b['seconds']} s")

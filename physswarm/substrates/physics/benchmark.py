@@ -2,11 +2,12 @@
 
 Two kinds of case. A *world* case is a bundled world as a user runs it (``light``,
 ``wall_gap5``, ``growth``, ``reticulate``, ``large``): after a few warm-up steps, the time per
-control step over the next ones, and Pymunk's own stepping within it. A *cluster* case is a hex
-cluster of N active disks in an open arena with no light and r = 3 (modules keep moving): the
-same, plus the overhead (everything that is not Pymunk's stepping) split by concern in a second,
-identical run with timers (the same seed: the same trajectory), and bare Pymunk stepping of the
-same bodies, bonds and substeps with no control, interleaved with the control steps.
+control step over the next ones, and Pymunk's own stepping of the same bodies: the same
+substeps with no control ("bare"), interleaved with the control steps (most substeps of a
+control step run in compiled code, where Pymunk's share cannot be timed apart). A *cluster*
+case is a hex cluster of N active disks in an open arena with no light and r = 3 (modules keep
+moving): the same, plus the overhead (everything that is not Pymunk's stepping) split by
+concern in a second, identical run with timers (the same seed: the same trajectory).
 
 With ``--against PYTHON`` every case also runs under that interpreter (another checkout's venv,
 such as the code before a change), in turns with this one, in a fresh process each, and the
@@ -71,7 +72,6 @@ def _substrate(world, layout=None, hash_cell: float | None = None):
 def _time_steps(sub, rng, warm: int, steps: int, clock: dict, bare: bool) -> dict:
     """Warm up, then time `steps` control steps (and bare stepping between them if `bare`)."""
     bare_step = sub.space.step
-    _timed(sub.space, "step", clock, "pymunk")
     for _ in range(warm):
         sub.step(rng)
     clock.clear()
@@ -98,7 +98,7 @@ def world_case(name: str, sets: list[str]) -> dict:
     warm, steps = WORLDS[name]
     sets, cell = _hash_cell(sets)
     sub, rng = _substrate(worlds.load(name, sets), hash_cell=cell)
-    return _time_steps(sub, rng, warm, steps, defaultdict(float), bare=False)
+    return _time_steps(sub, rng, warm, steps, defaultdict(float), bare=True)
 
 
 def cluster_case(n: int, sets: list[str]) -> dict:
@@ -121,7 +121,7 @@ def cluster_case(n: int, sets: list[str]) -> dict:
         _timed(sub.controller, name, clock, "controller")
     split = _time_steps(sub, rng, 1, steps, clock, bare=False)
     parts = {k: split.get(k, 0.0) for k in ("view", "controller", "joints")}
-    parts["other"] = split["total"] - split["pymunk"] - sum(parts.values())
+    parts["other"] = split["total"] - plain["bare"] - sum(parts.values())
     return {**plain, **parts}
 
 
@@ -168,8 +168,8 @@ def main() -> None:
                              "solver_iterations=10; spatial_hash=CELL indexes the shapes in "
                              "Chipmunk's spatial hash instead of its tree")
     args = parser.parse_args()
-    print(f"{'case':>10} {'modules':>7} {'total':>8} {'pymunk':>8} {'overhead':>8} {'view':>6} "
-          f"{'ctrl':>6} {'joints':>6} {'other':>6} {'bare':>8}"
+    print(f"{'case':>10} {'modules':>7} {'total':>8} {'bare':>8} {'overhead':>8} {'view':>6} "
+          f"{'ctrl':>6} {'joints':>6} {'other':>6}"
           + (f"  {'before':>8} {'ratio':>6}" if args.against else "") + "  (ms per control step)")
     for case in args.worlds + [str(n) for n in args.sizes]:
         new = old = None
@@ -185,12 +185,11 @@ def _keep(best: dict | None, run: dict) -> dict:
 
 
 def _row(case: str, new: dict, old: dict | None) -> str:
-    overhead = 100 * (new["total"] - new["pymunk"]) / new["pymunk"]
+    overhead = 100 * (new["total"] - new["bare"]) / new["bare"]
     parts = " ".join(f"{new[k]:6.2f}" if k in new else f"{'':6}"
                      for k in ("view", "controller", "joints", "other"))
-    bare = f"{new['bare']:8.2f}" if "bare" in new else f"{'':8}"
-    row = (f"{case:>10} {new['modules']:7d} {new['total']:8.2f} {new['pymunk']:8.2f} "
-           f"{overhead:7.0f}% {parts} {bare}")
+    row = (f"{case:>10} {new['modules']:7d} {new['total']:8.2f} {new['bare']:8.2f} "
+           f"{overhead:7.0f}% {parts}")
     if old is not None:
         row += f"  {old['total']:8.2f} {old['total'] / new['total']:6.2f}"
     return row

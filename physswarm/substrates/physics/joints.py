@@ -31,6 +31,8 @@ class Bonds:
         self.space, self.bodies = space, bodies
         self.stiffness, self.damping = stiffness, damping
         self.break_force, self.rest = break_force, rest
+        limit = rest + break_force / stiffness  # a bond's length at the breaking load
+        self.squared_limit = limit * limit
         self.n = len(bodies)
         self.pairs = np.zeros((0, 2), dtype=np.int64)
         self.keys = np.zeros(0, dtype=np.int64)  # sorted pair keys i * n + j of the bonds
@@ -89,8 +91,7 @@ class Bonds:
         """Remove bonds whose load exceeds the breaking force; returns how many broke."""
         if self.pairs.size == 0:
             return 0
-        limit = self.rest + self.break_force / self.stiffness  # length at the breaking load
-        over = stretched_beyond(self.pairs, positions, limit * limit)
+        over = stretched_beyond(self.pairs, positions, self.squared_limit)
         if not over.any():
             return 0
         broke = self.remove(over)

@@ -101,12 +101,13 @@ class Bodies:
         if ([module_of[int(native[r])] for r in records] != list(range(self.n))
                 or records != list(range(records[0], records[0] + self.n))):
             raise RuntimeError("Pymunk's body order does not match the modules")
+        self.first_record = records[0]
         self._order = slice(records[0], records[0] + self.n)
         self._buf = batch.Buffer()
         self._force = np.zeros(2 * self._records)
-        self._force_buf = batch.Buffer()
-        self._force_buf.set_float_buf(self._force)
-        self._module_force = self._force.reshape(self._records, 2)[self._order]  # a view
+        self.force_buffer = batch.Buffer()  # the force records, set from `_force`
+        self.force_buffer.set_float_buf(self._force)
+        self.module_force = self._force.reshape(self._records, 2)[self._order]  # a view
 
     def _records_of(self, fields) -> tuple[np.ndarray, list[tuple[int, int]]]:
         """The modules' records of the given fields, a view of the read buffer (valid until
@@ -134,5 +135,5 @@ class Bodies:
 
     def set_forces(self, force: np.ndarray) -> None:
         """Apply `force` (n, 2, module order) for the next substep (Pymunk clears it after)."""
-        self._module_force[:] = force
-        batch.set_space_bodies(self.space, self._FORCE, self._force_buf)
+        self.module_force[:] = force
+        batch.set_space_bodies(self.space, self._FORCE, self.force_buffer)

@@ -31,6 +31,7 @@ from physswarm.core.contract import MessageChannel, PerfectChannel, control_step
 from physswarm.scenario.layout import start_positions
 from physswarm.substrates.physics.backend import KEYS
 from physswarm.substrates.physics.contention import neighbour_lists, take_turns
+from physswarm.substrates.physics import native
 from physswarm.substrates.physics.joints import Bonds
 from physswarm.substrates.physics.motion import Drive, Moves
 from physswarm.substrates.physics.neighbours import Grid, pairs_near
@@ -79,6 +80,8 @@ class PhysicsSubstrate:
         self.space, bodies = build_space(positions, prm.module_radius, walls, self.geo.bounds,
                                          prm.damping, prm.solver_iterations)
         self.bodies = Bodies(self.space, bodies)
+        self.native = native.NativeBodies(self.space, self.bodies.first_record,
+                                          self.bodies.force_buffer)
         self.bonds = Bonds(self.space, bodies, prm.bond_stiffness, prm.bond_damping, prm.break_force,
                            rest=contact)
         n = len(positions)
@@ -248,14 +251,30 @@ class PhysicsSubstrate:
 
     def substeps(self, count: int, walkers: np.ndarray = NO_MODULES) -> None:
         """Advance the physics by `count` substeps with no new decisions; `walkers` (dormant
-        modules) walk towards their `walk_target` meanwhile. The view is not sensed again."""
-        for _ in range(count):
-            self._substep(walkers)
+        modules) walk towards their `walk_target` meanwhile. The view is not sensed again.
 
-    def _substep(self, walkers: np.ndarray) -> None:
-        pos, vel = self.bodies.motion()
-        arrived, thrusting = self.moves.advance(pos, vel, walkers, self.walk_pivot,
-                                                self.walk_target, self._force)
+        With perfect motors the substeps in which nothing arrives and no bond breaks run in
+        compiled code (`native.run`); the others, and every substep of imperfect motors,
+        finish here."""
+        while count > 0:
+            if self.hardware.rng is None:
+                done, arrived, thrusting, pos, _ = native.run(
+                    self.native, count, self.params.dt, self.moves, walkers, self.walk_pivot,
+                    self.walk_target, self._force, self.bodies.module_force, self.bonds.pairs,
+                    self.bonds.squared_limit)
+                count -= done
+                if count == 0:
+                    return
+            else:
+                pos, vel = self.bodies.motion()
+                arrived, thrusting = self.moves.advance(pos, vel, walkers, self.walk_pivot,
+                                                        self.walk_target, self._force)
+            self._finish_substep(arrived, thrusting, pos)
+            count -= 1
+
+    def _finish_substep(self, arrived: np.ndarray, thrusting: bool, pos: np.ndarray) -> None:
+        """The rest of a substep whose motors have run: latch the movers that `arrived`, give
+        the thrust, break overloaded bonds, step the space."""
         self._settle(arrived, pos)
         # Pymunk clears every force after a substep, so with no motor running (the settling
         # substeps, a still group) there is nothing to write
