@@ -355,6 +355,37 @@ def test_two_processes_give_identical_outputs(tmp_path):
     assert b"physics" in outputs[0][0]
 
 
+def _state_after(world, steps: int, seed: int, compiled: bool):
+    sub = PhysicsSubstrate(world, _controller(world), rng := np.random.default_rng(seed))
+    sub.compiled = compiled
+    for _ in range(steps):
+        sub.step(rng)
+    return (sub.positions.tobytes(), sub.velocities.tobytes(), sub.bonds.keys.tobytes(),
+            sub.moves.completed, sub.moves.abandoned, sub.bonds.broken)
+
+
+@pytest.mark.parametrize("name,seed", [("light", 3), ("growth", 1)])
+def test_compiled_substeps_give_the_bytes_of_substeps_in_python(name, seed):
+    world = worlds.load(name, ["stop_at_light=false"])
+    compiled = _state_after(world, 25, seed, compiled=True)
+    assert compiled == _state_after(world, 25, seed, compiled=False)
+    assert compiled[3] > 20  # moves did complete: arrivals went through both paths
+
+
+def test_a_bond_breaking_between_decisions_is_broken_on_the_compiled_path():
+    """Two bonded modules driven apart by a pull from outside: the compiled loop stops at the
+    substep where the bond is overloaded, and the bond is gone as on the Python path."""
+    broken = []
+    for compiled in (True, False):
+        sub = _placed([(20.0, 20.0), (21.0, 20.0)])
+        sub.compiled = compiled
+        assert len(sub.bonds.pairs) == 1
+        sub.bonds.bodies[1].velocity = (40.0, 0.0)
+        sub.substeps(10)
+        broken.append((sub.bonds.broken, len(sub.bonds.pairs), sub.bodies.state()[0].tobytes()))
+    assert broken[0] == broken[1] and broken[0][:2] == (1, 0)
+
+
 def _passes(starts, others, eligible, draw, moves):
     """The contention protocol as robots run it: in each pass every eligible module whose draw
     is the lowest of the eligible ones around it decides; a mover blocks those around it."""

@@ -2,12 +2,13 @@
 
 Two kinds of case. A *world* case is a bundled world as a user runs it (``light``,
 ``wall_gap5``, ``growth``, ``reticulate``, ``large``): after a few warm-up steps, the time per
-control step over the next ones, and Pymunk's own stepping of the same bodies: the same
-substeps with no control ("bare"), interleaved with the control steps (most substeps of a
-control step run in compiled code, where Pymunk's share cannot be timed apart). A *cluster*
-case is a hex cluster of N active disks in an open arena with no light and r = 3 (modules keep
-moving): the same, plus the overhead (everything that is not Pymunk's stepping) split by
-concern in a second, identical run with timers (the same seed: the same trajectory).
+control step over the next ones, and Pymunk's own stepping within them, timed in a second,
+identical run (the same seed: the same trajectory) with every substep in Python (most
+substeps of a run go through compiled code, where Pymunk's share cannot be timed apart). A
+*cluster* case is a hex cluster of N active disks in an open arena with no light and r = 3
+(modules keep moving): the same, with the overhead (everything that is not Pymunk's stepping)
+split by concern in the second run, and bare Pymunk stepping of the same bodies, bonds and
+substeps with no control, interleaved with the control steps of a third.
 
 With ``--against PYTHON`` every case also runs under that interpreter (another checkout's venv,
 such as the code before a change), in turns with this one, in a fresh process each, and the
@@ -59,19 +60,23 @@ def _timed(owner, name: str, clock: dict, bucket: str) -> None:
 SPATIAL_HASH = "spatial_hash="
 
 
-def _substrate(world, layout=None, hash_cell: float | None = None):
+def _substrate(world, layout=None, hash_cell: float | None = None, compiled: bool = True):
     from physswarm.controllers.turing import TuringController
     from physswarm.substrates.physics.substrate import PhysicsSubstrate
     rng = np.random.default_rng(0)
     sub = PhysicsSubstrate(world, TuringController(world.params), rng, layout=layout)
+    sub.compiled = compiled
     if hash_cell is not None:
         sub.space.use_spatial_hash(hash_cell, 10 * sub.n_modules)
     return sub, rng
 
 
-def _time_steps(sub, rng, warm: int, steps: int, clock: dict, bare: bool) -> dict:
-    """Warm up, then time `steps` control steps (and bare stepping between them if `bare`)."""
+def _time_steps(sub, rng, warm: int, steps: int, clock: dict, bare: bool = False) -> dict:
+    """Warm up, then time `steps` control steps (and bare stepping between them if `bare`);
+    with ``sub.compiled`` off, Pymunk's stepping within them too (into clock["pymunk"])."""
     bare_step = sub.space.step
+    if not sub.compiled:
+        _timed(sub.space, "step", clock, "pymunk")
     for _ in range(warm):
         sub.step(rng)
     clock.clear()
@@ -92,17 +97,39 @@ def _time_steps(sub, rng, warm: int, steps: int, clock: dict, bare: bool) -> dic
     return result
 
 
+def _split(make, warm: int, steps: int, buckets: bool) -> dict:
+    """Pymunk's own stepping (and, with `buckets`, the overhead's parts) in a run with every
+    substep in Python: the same trajectory as the compiled run, timed apart."""
+    sub, rng = make(compiled=False)
+    clock = defaultdict(float)
+    if buckets:
+        for bucket, names in BUCKETS.items():
+            for name in names:
+                _timed(sub if bucket == "view" else sub.bonds, name, clock, bucket)
+        for name in CONTROLLER_CALLS:
+            _timed(sub.controller, name, clock, "controller")
+    split = _time_steps(sub, rng, warm, steps, clock)
+    return {k: split.get(k, 0.0) for k in ("pymunk", *(("view", "controller", "joints")
+                                                        if buckets else ()))}
+
+
 def world_case(name: str, sets: list[str]) -> dict:
     """ms per control step (total, pymunk) of a bundled world, with the world keys `sets`."""
     from physswarm.scenario import world as worlds
     warm, steps = WORLDS[name]
     sets, cell = _hash_cell(sets)
-    sub, rng = _substrate(worlds.load(name, sets), hash_cell=cell)
-    return _time_steps(sub, rng, warm, steps, defaultdict(float), bare=True)
+    world = worlds.load(name, sets)
+
+    def make(compiled=True):
+        return _substrate(world, hash_cell=cell, compiled=compiled)
+
+    return {**_time_steps(*make(), warm, steps, defaultdict(float)),
+            **_split(make, warm, steps, buckets=False)}
 
 
 def cluster_case(n: int, sets: list[str]) -> dict:
-    """ms per control step of a hex cluster of n, with the overhead split and bare stepping."""
+    """ms per control step of a hex cluster of n, with the overhead split and bare stepping
+    (in a third run: bare substeps between the control steps change the trajectory)."""
     from physswarm.core.metrics import compact_cells
     from physswarm.scenario import world as worlds
     sets, cell = _hash_cell(sets)
@@ -110,19 +137,15 @@ def cluster_case(n: int, sets: list[str]) -> dict:
     centre = np.array([150.0, 130.0 - 130.0 % (np.sqrt(3) / 2)])
     layout = (compact_cells(n) + centre, np.ones(n, bool))
     steps = CLUSTER_STEPS.get(n, max(2, 20000 // n))
-    sub, rng = _substrate(world, layout, cell)
-    plain = _time_steps(sub, rng, 1, steps, defaultdict(float), bare=True)
-    sub, rng = _substrate(world, layout, cell)
-    clock = defaultdict(float)
-    for bucket, names in BUCKETS.items():
-        for name in names:
-            _timed(sub if bucket == "view" else sub.bonds, name, clock, bucket)
-    for name in CONTROLLER_CALLS:
-        _timed(sub.controller, name, clock, "controller")
-    split = _time_steps(sub, rng, 1, steps, clock, bare=False)
-    parts = {k: split.get(k, 0.0) for k in ("view", "controller", "joints")}
-    parts["other"] = split["total"] - plain["bare"] - sum(parts.values())
-    return {**plain, **parts}
+
+    def make(compiled=True):
+        return _substrate(world, layout, cell, compiled)
+
+    plain = _time_steps(*make(), 1, steps, defaultdict(float))
+    parts = _split(make, 1, steps, buckets=True)
+    parts["other"] = plain["total"] - sum(parts.values())
+    bare = _time_steps(*make(), 1, steps, defaultdict(float), bare=True)["bare"]
+    return {**plain, **parts, "bare": bare}
 
 
 def _hash_cell(sets: list[str]) -> tuple[list[str], float | None]:
@@ -168,8 +191,8 @@ def main() -> None:
                              "solver_iterations=10; spatial_hash=CELL indexes the shapes in "
                              "Chipmunk's spatial hash instead of its tree")
     args = parser.parse_args()
-    print(f"{'case':>10} {'modules':>7} {'total':>8} {'bare':>8} {'overhead':>8} {'view':>6} "
-          f"{'ctrl':>6} {'joints':>6} {'other':>6}"
+    print(f"{'case':>10} {'modules':>7} {'total':>8} {'pymunk':>8} {'overhead':>8} {'view':>6} "
+          f"{'ctrl':>6} {'joints':>6} {'other':>6} {'bare':>8}"
           + (f"  {'before':>8} {'ratio':>6}" if args.against else "") + "  (ms per control step)")
     for case in args.worlds + [str(n) for n in args.sizes]:
         new = old = None
@@ -185,11 +208,12 @@ def _keep(best: dict | None, run: dict) -> dict:
 
 
 def _row(case: str, new: dict, old: dict | None) -> str:
-    overhead = 100 * (new["total"] - new["bare"]) / new["bare"]
+    overhead = 100 * (new["total"] - new["pymunk"]) / new["pymunk"]
     parts = " ".join(f"{new[k]:6.2f}" if k in new else f"{'':6}"
                      for k in ("view", "controller", "joints", "other"))
-    row = (f"{case:>10} {new['modules']:7d} {new['total']:8.2f} {new['bare']:8.2f} "
-           f"{overhead:7.0f}% {parts}")
+    bare = f"{new['bare']:8.2f}" if "bare" in new else f"{'':8}"
+    row = (f"{case:>10} {new['modules']:7d} {new['total']:8.2f} {new['pymunk']:8.2f} "
+           f"{overhead:7.0f}% {parts} {bare}")
     if old is not None:
         row += f"  {old['total']:8.2f} {old['total'] / new['total']:6.2f}"
     return row

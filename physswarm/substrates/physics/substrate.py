@@ -63,6 +63,9 @@ class PhysicsSubstrate:
 
     name = "physics"
     hardware: hardware.Hardware  # set by hardware.fit
+    #: Run quiet substeps in compiled code; False runs each in Python, where Pymunk's own
+    #: stepping can be timed (the benchmark) and the two paths compared (a test).
+    compiled = True
 
     def __init__(self, world: World, controller, rng: np.random.Generator,
                  layout: tuple[np.ndarray, np.ndarray] | None = None):
@@ -253,11 +256,11 @@ class PhysicsSubstrate:
         """Advance the physics by `count` substeps with no new decisions; `walkers` (dormant
         modules) walk towards their `walk_target` meanwhile. The view is not sensed again.
 
-        With perfect motors the substeps in which nothing arrives and no bond breaks run in
-        compiled code (`native.run`); the others, and every substep of imperfect motors,
-        finish here."""
+        With perfect motors (and `compiled`) the substeps in which nothing arrives and no
+        bond breaks run in compiled code (`native.run`); the others, and every substep of
+        imperfect motors, finish here. Either way gives the same bytes."""
         while count > 0:
-            if self.hardware.rng is None:
+            if self.compiled and self.hardware.rng is None:
                 done, arrived, thrusting, pos, _ = native.run(
                     self.native, count, self.params.dt, self.moves, walkers, self.walk_pivot,
                     self.walk_target, self._force, self.bodies.module_force, self.bonds.pairs,
