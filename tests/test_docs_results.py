@@ -2,6 +2,7 @@
 `twin`, `robustness`), each with its provenance; bad input is one line and writes nothing. The
 committed robustness page is what its command gives from the committed CSVs."""
 
+import importlib.util
 import json
 import shutil
 from pathlib import Path
@@ -189,6 +190,24 @@ def test_the_performance_page_holds_each_benchmarks_output_with_its_command(tmp_
     (folder / "benchmarks.json").write_text(json.dumps(record))
     assert main(["docs", "performance", str(folder), "--out", str(page)]) == 0
     assert "| compared with | `/old/venv/bin/python` |" in page.read_text()
+    record["benchmarks"][0]["commit"] = "def456"  # ran again on its own (run_all.py --only)
+    (folder / "benchmarks.json").write_text(json.dumps(record))
+    assert main(["docs", "performance", str(folder), "--out", str(page)]) == 0
+    assert "Started 2026-01-01 00:00 UTC at commit def456, took 40.0 s." in page.read_text()
     (folder / "benchmarks.json").write_text("{}")
     assert main(["docs", "performance", str(folder), "--out", str(tmp_path / "p2.md")]) == 2
     assert "run_all.py" in capsys.readouterr().err and not (tmp_path / "p2.md").exists()
+
+
+def test_benchmarks_run_again_on_their_own_replace_only_theirs_in_the_record():
+    spec = importlib.util.spec_from_file_location(
+        "run_all", Path(__file__).parent / "benchmarks" / "run_all.py")
+    run_all = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(run_all)
+    before = {"commit": "old", "machine": "m", "against": None, "benchmarks": [
+        {"name": "bench_lattice", "seconds": 1.0}, {"name": "bench_physics", "seconds": 2.0}]}
+    now = {"commit": "new", "machine": "m", "against": "/old/python",
+           "benchmarks": [{"name": "bench_physics", "seconds": 3.0}]}
+    merged = run_all._merged(before, now, ["bench_physics"])
+    assert [(b["name"], b["seconds"], b["commit"], b["against"]) for b in merged["benchmarks"]] == [
+        ("bench_lattice", 1.0, "old", None), ("bench_physics", 3.0, "new", "/old/python")]

@@ -44,8 +44,10 @@ def _copy_checkout(to: Path) -> None:
     import shutil
 
     repo = Path(__file__).resolve().parent.parent
+    # numba's caches come along (their files' times too): it checks a cache against its
+    # source's time and size, not its path, so the copy need not compile its kernels again
     for folder in ("physswarm", "controllers", "worlds"):
-        shutil.copytree(repo / folder, to / folder, ignore=shutil.ignore_patterns("__pycache__"))
+        shutil.copytree(repo / folder, to / folder, ignore=shutil.ignore_patterns("*.pyc"))
     shutil.copy(repo / "pyproject.toml", to)
 
 

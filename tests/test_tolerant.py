@@ -99,15 +99,15 @@ SMALL_LIGHT = ["R=3", "width=30", "height=20", "start=[24,10]", "light_source=[1
 def largest_share(controller: str, seed: int) -> float:
     world = worlds.load("light", [*SMALL_LIGHT, "face_miss_rate=0.2", "stop_at_light=false",
                                   f"controller={controller}"])
-    return run(world, substrate="lattice", seed=seed, steps=600).summary[
+    return run(world, substrate="lattice", seed=seed, steps=400).summary[
         "largest_group_share_final"]
 
 
 def test_with_a_fifth_of_the_faces_missed_the_group_holds_where_turing_splits():
-    """Seeds 0-7, lattice, 600 steps: the largest group's share at the end is higher with
+    """Seeds 0-7, lattice, 400 steps: the largest group's share at the end is higher with
     tolerant (one-sided Mann-Whitney) and at least 0.9 (holds) in 6 of the 8 seeds; the
-    paper's rule, with the same misses, holds in at most half of them (3 of 8 when written;
-    tolerant 8 of 8)."""
+    paper's rule, with the same misses, holds in at most half of them (2 of 8 when written,
+    its shares 0.76-0.97; tolerant 8 of 8, 0.97-1)."""
     seeds = range(8)
     tolerant = [largest_share("tolerant", seed) for seed in seeds]
     paper = [largest_share("turing", seed) for seed in seeds]

@@ -280,13 +280,18 @@ def robustness_page(folder: Path, command: str, out: Path) -> str:
 
 # --- performance ----------------------------------------------------------------------------
 
+def _at(benchmark: dict) -> str:
+    """Where a benchmark ran again on its own (``run_all.py --only``): its own commit."""
+    return f" at commit {benchmark['commit']}" if "commit" in benchmark else ""
+
+
 def performance_page(folder: Path) -> str:
     """From DIR/benchmarks.json and each benchmark's DIR/NAME.txt, as
     ``python tests/benchmarks/run_all.py --out DIR`` writes them."""
     try:
         record = json.loads(_read(folder / "benchmarks.json", "benchmark record"))
-        found = [(b["name"], b["command"], b["about"], b["started"], b["seconds"], b["status"])
-                 for b in record["benchmarks"]]
+        found = [(b["name"], b["command"], b["about"], b["started"] + _at(b), b["seconds"],
+                  b["status"]) for b in record["benchmarks"]]
     except (ValueError, LookupError, TypeError):
         raise UsageError(f"'{folder / 'benchmarks.json'}' is not the record of "
                          f"tests/benchmarks/run_all.py") from None

@@ -69,6 +69,19 @@ def run(name: str, args: list[str], out: Path) -> dict:
             "status": status}
 
 
+def _merged(before: dict, now: dict, names: list[str]) -> dict:
+    """The record of a folder in which only the benchmarks `names` ran again: the others as
+    `before` had them, each benchmark with the commit, machine and comparison it ran with."""
+    def stamped(record):
+        return [{**b, **{k: b.get(k, record.get(k)) for k in ("commit", "machine", "against")}}
+                for b in record["benchmarks"]]
+    again = {b["name"]: b for b in stamped(now)}
+    order = [name for name, _ in BENCHMARKS]
+    kept = [b for b in stamped(before) if b["name"] not in again]
+    found = sorted(kept + list(again.values()), key=lambda b: order.index(b["name"]))
+    return {**now, "benchmarks": found}
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--out", type=Path, required=True)
@@ -83,6 +96,10 @@ def main() -> None:
              if not args.only or name in args.only]
     record = {"commit": commit(), "machine": machine(), "benchmarks": found,
               "against": args.against}
+    kept = args.out / "benchmarks.json"
+    if args.only and kept.exists():  # the folder's other benchmarks stay, with their commit
+        before = json.loads(kept.read_text())
+        record = _merged(before, record, args.only)
     (args.out / "benchmarks.json").write_text(json.dumps(record, indent=2) + "\n")
     for b in found:
         print(f"{b['name']}: {'done' if b['status'] == 0 else 'FAILED'} in {b['seconds']} s")

@@ -55,6 +55,21 @@ def _timed(owner, name: str, clock: dict, bucket: str) -> None:
     setattr(owner, name, wrapper)
 
 
+def _time_chipmunk(space, clock: dict) -> None:
+    """Have space.step call Chipmunk's step directly, its time added to clock["pymunk"]: the
+    compiled substeps make that call alone, without pymunk's bookkeeping around it (nothing
+    to do here: no callbacks, nothing added or removed during a step)."""
+    from pymunk._chipmunk import lib
+    handle = space._space
+
+    def step(dt):
+        start = time.perf_counter()
+        lib.cpSpaceStep(handle, dt)
+        clock["pymunk"] += time.perf_counter() - start
+
+    space.step = step
+
+
 #: Not a world key: ``--set spatial_hash=CELL`` has Chipmunk index the shapes in a spatial hash
 #: of that cell size (diameters) instead of its default bounding-box tree.
 SPATIAL_HASH = "spatial_hash="
@@ -76,7 +91,7 @@ def _time_steps(sub, rng, warm: int, steps: int, clock: dict, bare: bool = False
     with ``sub.compiled`` off, Pymunk's stepping within them too (into clock["pymunk"])."""
     bare_step = sub.space.step
     if not sub.compiled:
-        _timed(sub.space, "step", clock, "pymunk")
+        _time_chipmunk(sub.space, clock)
     for _ in range(warm):
         sub.step(rng)
     clock.clear()
