@@ -2,13 +2,12 @@
 
 Two kinds of case. A *world* case is a bundled world as a user runs it (``light``,
 ``wall_gap5``, ``growth``, ``reticulate``, ``large``): after a few warm-up steps, the time per
-control step over the next ones, and Pymunk's own stepping within them, timed in a second,
-identical run (the same seed: the same trajectory) with every substep in Python (most
-substeps of a run go through compiled code, where Pymunk's share cannot be timed apart). A
-*cluster* case is a hex cluster of N active disks in an open arena with no light and r = 3
-(modules keep moving): the same, with the overhead (everything that is not Pymunk's stepping)
-split by concern in the second run, and bare Pymunk stepping of the same bodies, bonds and
-substeps with no control, interleaved with the control steps of a third.
+control step over the next ones, and Chipmunk's own stepping within them (timed inside the
+compiled substeps too). A *cluster* case is a hex cluster of N active disks in an open arena
+with no light and r = 3 (modules keep moving): the same, with the overhead (everything that is
+not Pymunk's stepping) split by concern in a second, identical run with timers (the same seed:
+the same trajectory), and bare Pymunk stepping of the same bodies, bonds and substeps with no
+control, interleaved with the control steps of a third.
 
 With ``--against PYTHON`` every case also runs under that interpreter (another checkout's venv,
 such as the code before a change), in turns with this one, in a fresh process each, and the
@@ -55,19 +54,22 @@ def _timed(owner, name: str, clock: dict, bucket: str) -> None:
     setattr(owner, name, wrapper)
 
 
-def _time_chipmunk(space, clock: dict) -> None:
-    """Have space.step call Chipmunk's step directly, its time added to clock["pymunk"]: the
-    compiled substeps make that call alone, without pymunk's bookkeeping around it (nothing
-    to do here: no callbacks, nothing added or removed during a step)."""
+def _time_chipmunk(sub, clock: dict) -> None:
+    """Time Chipmunk's own steps into clock["pymunk"]: those of the compiled substeps in
+    compiled code (`native.NativeBodies.timed`), the others by having space.step call
+    Chipmunk's step directly, as the compiled loop does (pymunk's bookkeeping around it has
+    nothing to do here: no callbacks, nothing added or removed during a step)."""
     from pymunk._chipmunk import lib
-    handle = space._space
+    handle = sub.space._space
 
     def step(dt):
         start = time.perf_counter()
         lib.cpSpaceStep(handle, dt)
         clock["pymunk"] += time.perf_counter() - start
 
-    space.step = step
+    sub.space.step = step
+    if hasattr(sub, "native"):  # code before the compiled substeps steps only in Python
+        sub.native.timed = True
 
 
 #: Not a world key: ``--set spatial_hash=CELL`` has Chipmunk index the shapes in a spatial hash
@@ -75,26 +77,27 @@ def _time_chipmunk(space, clock: dict) -> None:
 SPATIAL_HASH = "spatial_hash="
 
 
-def _substrate(world, layout=None, hash_cell: float | None = None, compiled: bool = True):
+def _substrate(world, layout=None, hash_cell: float | None = None):
     from physswarm.controllers.turing import TuringController
     from physswarm.substrates.physics.substrate import PhysicsSubstrate
     rng = np.random.default_rng(0)
     sub = PhysicsSubstrate(world, TuringController(world.params), rng, layout=layout)
-    sub.compiled = compiled
     if hash_cell is not None:
         sub.space.use_spatial_hash(hash_cell, 10 * sub.n_modules)
     return sub, rng
 
 
 def _time_steps(sub, rng, warm: int, steps: int, clock: dict, bare: bool = False) -> dict:
-    """Warm up, then time `steps` control steps (and bare stepping between them if `bare`);
-    with ``sub.compiled`` off, Pymunk's stepping within them too (into clock["pymunk"])."""
+    """Warm up, then time `steps` control steps, with Chipmunk's own steps within them
+    ("pymunk"), and bare stepping between them if `bare`."""
     bare_step = sub.space.step
-    if not sub.compiled:
-        _time_chipmunk(sub.space, clock)
+    _time_chipmunk(sub, clock)
     for _ in range(warm):
         sub.step(rng)
     clock.clear()
+    native = getattr(sub, "native", None)
+    if native is not None:
+        native.stepping[:] = 0.0
     total = bare_total = 0.0
     for _ in range(steps):
         start = time.perf_counter()
@@ -105,6 +108,8 @@ def _time_steps(sub, rng, warm: int, steps: int, clock: dict, bare: bool = False
             for _ in range(sub.params.substeps):
                 bare_step(sub.params.dt)
             bare_total += time.perf_counter() - start
+    if native is not None:
+        clock["pymunk"] += native.stepping[0]
     result = {k: 1e3 * v / steps for k, v in clock.items()}
     result.update(total=1e3 * total / steps, modules=int(sub.n_modules))
     if bare:
@@ -112,39 +117,19 @@ def _time_steps(sub, rng, warm: int, steps: int, clock: dict, bare: bool = False
     return result
 
 
-def _split(make, warm: int, steps: int, buckets: bool) -> dict:
-    """Pymunk's own stepping (and, with `buckets`, the overhead's parts) in a run with every
-    substep in Python: the same trajectory as the compiled run, timed apart."""
-    sub, rng = make(compiled=False)
-    clock = defaultdict(float)
-    if buckets:
-        for bucket, names in BUCKETS.items():
-            for name in names:
-                _timed(sub if bucket == "view" else sub.bonds, name, clock, bucket)
-        for name in CONTROLLER_CALLS:
-            _timed(sub.controller, name, clock, "controller")
-    split = _time_steps(sub, rng, warm, steps, clock)
-    return {k: split.get(k, 0.0) for k in ("pymunk", *(("view", "controller", "joints")
-                                                        if buckets else ()))}
-
-
 def world_case(name: str, sets: list[str]) -> dict:
     """ms per control step (total, pymunk) of a bundled world, with the world keys `sets`."""
     from physswarm.scenario import world as worlds
     warm, steps = WORLDS[name]
     sets, cell = _hash_cell(sets)
-    world = worlds.load(name, sets)
-
-    def make(compiled=True):
-        return _substrate(world, hash_cell=cell, compiled=compiled)
-
-    return {**_time_steps(*make(), warm, steps, defaultdict(float)),
-            **_split(make, warm, steps, buckets=False)}
+    sub, rng = _substrate(worlds.load(name, sets), hash_cell=cell)
+    return _time_steps(sub, rng, warm, steps, defaultdict(float))
 
 
 def cluster_case(n: int, sets: list[str]) -> dict:
-    """ms per control step of a hex cluster of n, with the overhead split and bare stepping
-    (in a third run: bare substeps between the control steps change the trajectory)."""
+    """ms per control step of a hex cluster of n, with the overhead split (in a second run
+    with timers: the same seed, the same trajectory) and bare stepping (in a third: bare
+    substeps between the control steps change the trajectory)."""
     from physswarm.core.metrics import compact_cells
     from physswarm.scenario import world as worlds
     sets, cell = _hash_cell(sets)
@@ -152,14 +137,19 @@ def cluster_case(n: int, sets: list[str]) -> dict:
     centre = np.array([150.0, 130.0 - 130.0 % (np.sqrt(3) / 2)])
     layout = (compact_cells(n) + centre, np.ones(n, bool))
     steps = CLUSTER_STEPS.get(n, max(2, 20000 // n))
-
-    def make(compiled=True):
-        return _substrate(world, layout, cell, compiled)
-
-    plain = _time_steps(*make(), 1, steps, defaultdict(float))
-    parts = _split(make, 1, steps, buckets=True)
-    parts["other"] = plain["total"] - sum(parts.values())
-    bare = _time_steps(*make(), 1, steps, defaultdict(float), bare=True)["bare"]
+    plain = _time_steps(*_substrate(world, layout, cell), 1, steps, defaultdict(float))
+    sub, rng = _substrate(world, layout, cell)
+    clock = defaultdict(float)
+    for bucket, names in BUCKETS.items():
+        for name in names:
+            _timed(sub if bucket == "view" else sub.bonds, name, clock, bucket)
+    for name in CONTROLLER_CALLS:
+        _timed(sub.controller, name, clock, "controller")
+    split = _time_steps(sub, rng, 1, steps, clock)
+    parts = {k: split.get(k, 0.0) for k in ("view", "controller", "joints")}
+    parts["other"] = plain["total"] - plain["pymunk"] - sum(parts.values())
+    bare = _time_steps(*_substrate(world, layout, cell), 1, steps, defaultdict(float),
+                       bare=True)["bare"]
     return {**plain, **parts, "bare": bare}
 
 

@@ -18,6 +18,7 @@ library's own declarations, never assumed.
 from __future__ import annotations
 
 import ctypes
+import time
 from typing import NamedTuple
 
 import numba
@@ -34,6 +35,7 @@ from physswarm.substrates.physics.motion import Moves, _advance
 
 _ffi, _lib = chipmunk.ffi, chipmunk.lib
 _STEP = ctypes.CFUNCTYPE(None, ctypes.c_size_t, ctypes.c_double)
+CLOCK_MONOTONIC = getattr(time, "CLOCK_MONOTONIC", 1)
 _EACH = ctypes.CFUNCTYPE(None, ctypes.c_size_t, ctypes.c_size_t, ctypes.c_size_t)
 
 
@@ -48,6 +50,23 @@ def _function(name: str, prototype):
 #: cpSpaceStep(space, dt) and cpSpaceEachBody(space, function, data), callable when compiled
 space_step = _function("cpSpaceStep", _STEP)
 each_body = _function("cpSpaceEachBody", _EACH)
+
+
+_CLOCK = ctypes.CFUNCTYPE(ctypes.c_int, ctypes.c_int, ctypes.c_size_t)
+
+
+def _monotonic_clock():
+    """(clock_gettime(CLOCK_MONOTONIC, timespec) from the C library, callable when compiled,
+    whether there is one): the benchmark's clock for Chipmunk's own steps. Where the C
+    library has none, a stand-in that is never called (the steps are not timed)."""
+    try:
+        address = ctypes.cast(ctypes.CDLL(None).clock_gettime, ctypes.c_void_p).value
+    except (OSError, AttributeError):
+        return _CLOCK(lambda clock, stamp: 0), False
+    return _CLOCK(address), True
+
+
+_clock, CAN_TIME = _monotonic_clock()
 
 
 class Handles(NamedTuple):
@@ -75,6 +94,11 @@ class NativeBodies:
     _MOTION = batch.BodyFields.POSITION | batch.BodyFields.VELOCITY
 
     def __init__(self, space: pymunk.Space, first_record: int, force_buffer: batch.Buffer):
+        #: seconds spent in Chipmunk's steps of the compiled loop, counted while `timed` (and
+        #: `CAN_TIME`)
+        self.stepping = np.zeros(1)
+        self.timed = False
+        self._stamp = np.zeros(2, dtype=np.int64)  # a timespec the clock writes
         self._read = batch.Buffer()
         self._data = []
         read = self._batched(self._MOTION, self._read)
@@ -136,9 +160,23 @@ def _write_forces(each, h):
 
 
 @numba.njit(cache=True)
+def _seconds(clock, stamp):
+    clock(CLOCK_MONOTONIC, stamp.ctypes.data)
+    return stamp[0] + 1e-9 * stamp[1]
+
+
+@numba.njit(cache=True)
+def _timed_step(step, h, dt, clock, stamp, stepping):
+    """Chipmunk's step, its time added to stepping[0] (when a clock is given)."""
+    start = _seconds(clock, stamp)
+    step(h.space, dt)
+    stepping[0] += _seconds(clock, stamp) - start
+
+
+@numba.njit(cache=True)
 def _run(count, step, each, h, dt, moving, anchor, flank, between, goal, home, returning,
          elapsed, walkers, walk_pivot, walk_target, force, module_force, thrust, contact,
-         timeout, pairs, squared_limit):
+         timeout, pairs, squared_limit, clock, timed, stamp, stepping):
     """`run`, compiled: (substeps done, and of the next one: arrived, thrusting, positions,
     velocities), and the moves completed and abandoned."""
     completed = abandoned = 0
@@ -157,7 +195,10 @@ def _run(count, step, each, h, dt, moving, anchor, flank, between, goal, home, r
         if thrusting:
             module_force[:] = force
             _write_forces(each, h)
-        step(h.space, dt)
+        if timed:
+            _timed_step(step, h, dt, clock, stamp, stepping)
+        else:
+            step(h.space, dt)
     empty = np.zeros((0, 2))
     return count, np.zeros(0, np.int64), False, empty, empty, completed, abandoned
 
@@ -176,7 +217,8 @@ def run(native: NativeBodies, count: int, dt: float, moves: Moves, walkers: np.n
         count, space_step, each_body, native.handles, dt, moves.moving, moves.anchor,
         moves.flank, moves.between, moves.goal, moves.home, moves.returning, moves.elapsed,
         walkers, walk_pivot, walk_target, force, module_force, drive.thrust, drive.contact,
-        moves.timeout, pairs, squared_limit)
+        moves.timeout, pairs, squared_limit, _clock, native.timed and CAN_TIME, native._stamp,
+        native.stepping)
     moves.completed += completed
     moves.abandoned += abandoned
     return done, there, thrusting, pos, vel
