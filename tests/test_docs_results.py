@@ -186,10 +186,10 @@ def test_the_performance_page_holds_each_benchmarks_output_with_its_command(tmp_
     assert "```text\ncase  ms/step\nstandard  1.170\n```" in text
     assert "**It failed (exit status 1).**" in text
     assert "| measured at commit | abc123 |" in text and "compared with" not in text
-    record["against"] = "/old/venv/bin/python"
+    record["against"] = "the code at abc (`/old/venv/bin/python`)"
     (folder / "benchmarks.json").write_text(json.dumps(record))
     assert main(["docs", "performance", str(folder), "--out", str(page)]) == 0
-    assert "| compared with | `/old/venv/bin/python` |" in page.read_text()
+    assert "| compared with | the code at abc (`/old/venv/bin/python`) |" in page.read_text()
     record["benchmarks"][0]["commit"] = "def456"  # ran again on its own (run_all.py --only)
     (folder / "benchmarks.json").write_text(json.dumps(record))
     assert main(["docs", "performance", str(folder), "--out", str(page)]) == 0
@@ -209,5 +209,6 @@ def test_benchmarks_run_again_on_their_own_replace_only_theirs_in_the_record():
     now = {"commit": "new", "machine": "m", "against": "/old/python",
            "benchmarks": [{"name": "bench_physics", "seconds": 3.0}]}
     merged = run_all._merged(before, now, ["bench_physics"])
-    assert [(b["name"], b["seconds"], b["commit"], b["against"]) for b in merged["benchmarks"]] == [
-        ("bench_lattice", 1.0, "old", None), ("bench_physics", 3.0, "new", "/old/python")]
+    assert [(b["name"], b["seconds"], b["commit"]) for b in merged["benchmarks"]] == [
+        ("bench_lattice", 1.0, "old"), ("bench_physics", 3.0, "new")]
+    assert merged["against"] == "/old/python"

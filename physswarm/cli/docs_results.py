@@ -308,7 +308,7 @@ def performance_page(folder: Path) -> str:
             + provenance(f"the folder `{folder.name}/` that `tests/benchmarks/run_all.py` wrote",
                          [("measured at commit", str(record.get("commit"))),
                           ("measured on", str(record.get("machine")))]
-                         + ([("compared with", f"`{record['against']}`")]
+                         + ([("compared with", record["against"])]
                             if record.get("against") else [])))
 
 

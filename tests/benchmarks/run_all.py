@@ -1,7 +1,7 @@
 """Run the benchmarks the performance page quotes, one after another, and keep what each printed.
 
     python tests/benchmarks/run_all.py --out bench/ [--only bench_lattice bench_video]
-        [--against ../old/.venv/bin/python]
+        [--against ../old/.venv/bin/python --against-label "the code at abc123"]
     physswarm docs performance bench/ --out docs/results/performance.md
 
 Writes DIR/NAME.txt (a benchmark's standard output) and DIR/benchmarks.json: each benchmark's
@@ -71,9 +71,9 @@ def run(name: str, args: list[str], out: Path) -> dict:
 
 def _merged(before: dict, now: dict, names: list[str]) -> dict:
     """The record of a folder in which only the benchmarks `names` ran again: the others as
-    `before` had them, each benchmark with the commit, machine and comparison it ran with."""
+    `before` had them, each benchmark with the commit and machine it ran at."""
     def stamped(record):
-        return [{**b, **{k: b.get(k, record.get(k)) for k in ("commit", "machine", "against")}}
+        return [{**b, **{k: b.get(k, record.get(k)) for k in ("commit", "machine")}}
                 for b in record["benchmarks"]]
     again = {b["name"]: b for b in stamped(now)}
     order = [name for name, _ in BENCHMARKS]
@@ -89,13 +89,18 @@ def main() -> None:
     parser.add_argument("--against", metavar="PYTHON",
                         help="another checkout's interpreter for the physics benchmark to "
                              "compare with, side by side")
+    parser.add_argument("--against-label", metavar="TEXT",
+                        help="what that checkout is, for the page (e.g. 'the code at abc123')")
     args = parser.parse_args()
     args.out.mkdir(parents=True, exist_ok=True)
+    measured_at = commit()  # before any run: the code measured, not edits made meanwhile
     against = {"bench_physics": ["--against", args.against]} if args.against else {}
     found = [run(name, extra + against.get(name, []), args.out) for name, extra in BENCHMARKS
              if not args.only or name in args.only]
-    record = {"commit": commit(), "machine": machine(), "benchmarks": found,
-              "against": args.against}
+    against_what = args.against and (f"{args.against_label} (`{args.against}`)"
+                                      if args.against_label else f"`{args.against}`")
+    record = {"commit": measured_at, "machine": machine(), "benchmarks": found,
+              "against": against_what}
     kept = args.out / "benchmarks.json"
     if args.only and kept.exists():  # the folder's other benchmarks stay, with their commit
         before = json.loads(kept.read_text())
