@@ -72,6 +72,7 @@ nav:
   - Results:
       - results/index.md
       - Validation battery: results/battery.md
+      - "Validation battery: tolerant": results/battery-tolerant.md
       - Twin and ablation: results/twin.md
       - Robustness curves: results/robustness.md
       - "Robustness: tolerant against turing": results/robustness-controllers.md

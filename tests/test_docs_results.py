@@ -58,6 +58,13 @@ def test_the_battery_page_counts_the_verdicts_and_shows_each_claim_with_its_prov
     assert "| finished | 2026-01-02 03:04:05 UTC |" in text
     for field in ("page written", "at commit", "on", "by"):
         assert f"| {field} |" in text
+    assert text.startswith("# Validation battery\n") and "with the controller" not in text
+    record = json.loads((report / "provenance.json").read_text())
+    (report / "provenance.json").write_text(json.dumps({**record, "controller": "tolerant"}))
+    assert main(["docs", "battery", str(report), "--out", str(page)]) == 0
+    text = page.read_text()
+    assert text.startswith("# Validation battery: `tolerant`\n")
+    assert "checked on lattice and physics with the controller `tolerant` by" in text
 
 
 def test_against_an_earlier_report_each_claim_shows_its_verdicts_and_the_ratio_of_medians(
@@ -71,6 +78,12 @@ def test_against_an_earlier_report_each_claim_shows_its_verdicts_and_the_ratio_o
     assert main(["docs", "battery", str(report), "--before", str(before), "--out",
                  str(page)]) == 0
     text = page.read_text().split("## Against the earlier report")[1]
+    record = json.loads((report / "provenance.json").read_text())
+    (report / "provenance.json").write_text(json.dumps({**record, "controller": "tolerant"}))
+    assert main(["docs", "battery", str(report), "--before", str(before), "--out",
+                 str(tmp_path / "tolerant.md")]) == 0
+    assert ("## Against the claims' own controllers (\"before\" is the same claims' report "
+            "with the claims' own controllers)") in (tmp_path / "tolerant.md").read_text()
     rows = [line for line in text.splitlines() if line.startswith("| Fig. 7: claim")]
     # claim c is not in the earlier report; the first sample's every seed doubled: x 2
     assert rows == ["| Fig. 7: claim a | lattice | holds | holds | 521 | 1042 | x 2 [2, 2] |",

@@ -120,7 +120,8 @@ def _claims(report: Path) -> tuple[list[dict], list[str]]:
                          f"report (physswarm validate --out DIR)") from None
 
 
-def _against(results: list[dict], before: list[dict], substrates: list[str]) -> str:
+def _against(results: list[dict], before: list[dict], substrates: list[str],
+             heading: str = "Against the earlier report") -> str:
     """Each claim's verdict and first-sample median, earlier and now, per substrate both
     reports have, with the ratio now / earlier of the medians (or their difference) and its
     95% bootstrap interval over the seeds."""
@@ -143,22 +144,40 @@ def _against(results: list[dict], before: list[dict], substrates: list[str]) -> 
                          _median_list(now["samples"][:1]), change))
     header = ("claim", "substrate", "verdict before", "verdict now", "first sample before",
               "now", "now / before (or now - before) [95%]")
-    return "## Against the earlier report\n\n" + table(header, rows)
+    return f"## {heading}\n\n" + table(header, rows)
+
+
+def _provenance(report: Path) -> dict:
+    if (report / "provenance.json").is_file():
+        return json.loads(_read(report / "provenance.json", "report file"))
+    return {}
+
+
+def _heading(record: dict, before: dict) -> str:
+    """The comparison's heading: against another controller's report, it names that one
+    ("before" is then the other controller, not an earlier model)."""
+    if record.get("controller") == before.get("controller"):
+        return "Against the earlier report"
+    other = before.get("controller")
+    name = "the claims' own controllers" if other is None else f"`{other}`"
+    return f"Against {name} (\"before\" is the same claims' report with {name})"
 
 
 def battery_page(report: Path, before: Path | None = None) -> str:
     results, substrates = _claims(report)
-    against = "" if before is None else "\n" + _against(results, _claims(before)[0], substrates)
-    record = {}
-    if (report / "provenance.json").is_file():
-        record = json.loads(_read(report / "provenance.json", "report file"))
+    record = _provenance(report)
+    against = "" if before is None else "\n" + _against(
+        results, _claims(before)[0], substrates, _heading(record, _provenance(before)))
     header = ["claim", "paper"] + [f"{s} {h}" for s in substrates for h in ("medians", "verdict")]
     if {"lattice", "physics"} <= set(substrates):
         header.append("physics / lattice, first sample [95%]")
     measured = [(k, f"`{record[k]}`" if k == "command" else str(record[k]))
                 for k in ("command", "finished", "seconds", "version", "code") if k in record]
-    return (f"# Validation battery\n\nEvery claim of the paper's claims file, checked on "
-            f"{' and '.join(substrates)} by `physswarm validate` (95% intervals; how a verdict "
+    controller = record.get("controller")
+    title = "Validation battery" + (f": `{controller}`" if controller else "")
+    by = f" with the controller `{controller}`" if controller else ""
+    return (f"# {title}\n\nEvery claim of the paper's claims file, checked on "
+            f"{' and '.join(substrates)}{by} by `physswarm validate` (95% intervals; how a verdict "
             f"is reached: [Validating the paper](../tutorials/validate.md)). Medians are per "
             f"sample, in the claim's order.\n\n" + _counts(results, substrates) + "\n"
             + table(tuple(header), battery_rows(results, substrates)) + against
