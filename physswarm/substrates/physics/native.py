@@ -69,6 +69,14 @@ def _monotonic_clock():
 _clock, CAN_TIME = _monotonic_clock()
 
 
+#: The loop reads pymunk's batch arrays as {int num; int max; double *arr} with 8-byte pointers,
+#: and needs numba's compiler: elsewhere (or with NUMBA_DISABLE_JIT) every substep runs in Python.
+AVAILABLE = (_ffi.sizeof("void *") == 8 and _ffi.sizeof("int") == 4
+             and [(name, field.type.cname) for name, field in _ffi.typeof("pmFloatArray").fields]
+             == [("num", "int"), ("max", "int"), ("arr", "double *")]
+             and not numba.config.DISABLE_JIT)
+
+
 class Handles(NamedTuple):
     """Addresses and layout the compiled loop needs, as integers."""
 

@@ -260,7 +260,7 @@ class PhysicsSubstrate:
         bond breaks run in compiled code (`native.run`); the others, and every substep of
         imperfect motors, finish here. Either way gives the same bytes."""
         while count > 0:
-            if self.compiled and self.hardware.rng is None:
+            if self.compiled and native.AVAILABLE and self.hardware.rng is None:
                 done, arrived, thrusting, pos, _ = native.run(
                     self.native, count, self.params.dt, self.moves, walkers, self.walk_pivot,
                     self.walk_target, self._force, self.bodies.module_force, self.bonds.pairs,
