@@ -82,8 +82,9 @@ def test_against_an_earlier_report_each_claim_shows_its_verdicts_and_the_ratio_o
     (report / "provenance.json").write_text(json.dumps({**record, "controller": "tolerant"}))
     assert main(["docs", "battery", str(report), "--before", str(before), "--out",
                  str(tmp_path / "tolerant.md")]) == 0
-    assert ("## Against the claims' own controllers (\"before\" is the same claims' report "
-            "with the claims' own controllers)") in (tmp_path / "tolerant.md").read_text()
+    heading = ("## Against the claims' own controllers\n\nHere \"before\" is the report of "
+               "the same claims with the claims' own controllers")
+    assert heading in (tmp_path / "tolerant.md").read_text()
     rows = [line for line in text.splitlines() if line.startswith("| Fig. 7: claim")]
     # claim c is not in the earlier report; the first sample's every seed doubled: x 2
     assert rows == ["| Fig. 7: claim a | lattice | holds | holds | 521 | 1042 | x 2 [2, 2] |",

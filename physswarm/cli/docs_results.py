@@ -144,7 +144,8 @@ def _against(results: list[dict], before: list[dict], substrates: list[str],
                          _median_list(now["samples"][:1]), change))
     header = ("claim", "substrate", "verdict before", "verdict now", "first sample before",
               "now", "now / before (or now - before) [95%]")
-    return f"## {heading}\n\n" + table(header, rows)
+    title, *why = heading.split("\n")
+    return f"## {title}\n\n" + "".join(f"{line}\n\n" for line in why) + table(header, rows)
 
 
 def _provenance(report: Path) -> dict:
@@ -154,13 +155,14 @@ def _provenance(report: Path) -> dict:
 
 
 def _heading(record: dict, before: dict) -> str:
-    """The comparison's heading: against another controller's report, it names that one
-    ("before" is then the other controller, not an earlier model)."""
+    """The comparison's heading (and a line under it): against another controller's report,
+    it names that one ("before" is then the other controller, not an earlier model)."""
     if record.get("controller") == before.get("controller"):
         return "Against the earlier report"
     other = before.get("controller")
     name = "the claims' own controllers" if other is None else f"`{other}`"
-    return f"Against {name} (\"before\" is the same claims' report with {name})"
+    return (f"Against {name}\nHere \"before\" is the report of the same claims with {name}, "
+            f"and \"now\" this page's.")
 
 
 def battery_page(report: Path, before: Path | None = None) -> str:
