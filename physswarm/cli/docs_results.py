@@ -121,7 +121,7 @@ def _claims(report: Path) -> tuple[list[dict], list[str]]:
 
 
 def _against(results: list[dict], before: list[dict], substrates: list[str],
-             heading: str = "Against the earlier report") -> str:
+             heading: tuple[str, str]) -> str:
     """Each claim's verdict and first-sample median, earlier and now, per substrate both
     reports have, with the ratio now / earlier of the medians (or their difference) and its
     95% bootstrap interval over the seeds."""
@@ -144,8 +144,8 @@ def _against(results: list[dict], before: list[dict], substrates: list[str],
                          _median_list(now["samples"][:1]), change))
     header = ("claim", "substrate", "verdict before", "verdict now", "first sample before",
               "now", "now / before (or now - before) [95%]")
-    title, *why = heading.split("\n")
-    return f"## {title}\n\n" + "".join(f"{line}\n\n" for line in why) + table(header, rows)
+    title, note = heading
+    return f"## {title}\n\n" + (f"{note}\n\n" if note else "") + table(header, rows)
 
 
 def _provenance(report: Path) -> dict:
@@ -154,15 +154,15 @@ def _provenance(report: Path) -> dict:
     return {}
 
 
-def _heading(record: dict, before: dict) -> str:
-    """The comparison's heading (and a line under it): against another controller's report,
-    it names that one ("before" is then the other controller, not an earlier model)."""
+def _heading(record: dict, before: dict) -> tuple[str, str]:
+    """The comparison's (heading, line under it): against another controller's report, it
+    names that one ("before" is then the other controller, not an earlier model)."""
     if record.get("controller") == before.get("controller"):
-        return "Against the earlier report"
+        return "Against the earlier report", ""
     other = before.get("controller")
     name = "the claims' own controllers" if other is None else f"`{other}`"
-    return (f"Against {name}\nHere \"before\" is the report of the same claims with {name}, "
-            f"and \"now\" this page's.")
+    return (f"Against {name}", f"Here \"before\" is the report of the same claims with "
+            f"{name}, and \"now\" this page's.")
 
 
 def battery_page(report: Path, before: Path | None = None) -> str:

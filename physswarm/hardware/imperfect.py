@@ -171,9 +171,14 @@ class Hardware:
         into = view.empty[np.arange(len(view)), np.maximum(faces, 0)]
         return np.where(going & into, faces, -1)
 
+    @property
+    def exact_motors(self) -> bool:
+        """Whether the motors give exactly the thrust commanded (`actuate` changes nothing)."""
+        return self.rng is None
+
     def actuate(self, force: np.ndarray) -> np.ndarray:
         """(n, 2) the thrust the motors give for the commanded `force` of every module."""
-        if self.rng is None:
+        if self.exact_motors:
             return force
         return rotate(force, self.heading) * self.factor[:, None]
 

@@ -54,11 +54,12 @@ def _timed(owner, name: str, clock: dict, bucket: str) -> None:
     setattr(owner, name, wrapper)
 
 
-def _time_chipmunk(sub, clock: dict) -> None:
+def _time_chipmunk(sub, clock: dict):
     """Time Chipmunk's own steps into clock["pymunk"]: those of the compiled substeps in
-    compiled code (`native.NativeBodies.timed`), the others by having space.step call
-    Chipmunk's step directly, as the compiled loop does (pymunk's bookkeeping around it has
-    nothing to do here: no callbacks, nothing added or removed during a step)."""
+    compiled code (`native.NativeBodies.timed`, returned: its count is read at the end), the
+    others by having space.step call Chipmunk's step directly, as the compiled loop does
+    (pymunk's bookkeeping around it has nothing to do here: no callbacks, nothing added or
+    removed during a step). None for code from before the compiled substeps."""
     from pymunk._chipmunk import lib
     handle = sub.space._space
 
@@ -68,8 +69,10 @@ def _time_chipmunk(sub, clock: dict) -> None:
         clock["pymunk"] += time.perf_counter() - start
 
     sub.space.step = step
-    if hasattr(sub, "native"):  # code before the compiled substeps steps only in Python
-        sub.native.timed = True
+    native = getattr(sub, "native", None)
+    if native is not None:
+        native.timed = True
+    return native
 
 
 #: Not a world key: ``--set spatial_hash=CELL`` has Chipmunk index the shapes in a spatial hash
@@ -91,11 +94,10 @@ def _time_steps(sub, rng, warm: int, steps: int, clock: dict, bare: bool = False
     """Warm up, then time `steps` control steps, with Chipmunk's own steps within them
     ("pymunk"), and bare stepping between them if `bare`."""
     bare_step = sub.space.step
-    _time_chipmunk(sub, clock)
+    native = _time_chipmunk(sub, clock)
     for _ in range(warm):
         sub.step(rng)
     clock.clear()
-    native = getattr(sub, "native", None)
     if native is not None:
         native.stepping[:] = 0.0
     total = bare_total = 0.0

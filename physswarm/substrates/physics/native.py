@@ -185,8 +185,8 @@ def _timed_step(step, h, dt, clock, stamp, stepping):
 def _run(count, step, each, h, dt, moving, anchor, flank, between, goal, home, returning,
          elapsed, walkers, walk_pivot, walk_target, force, module_force, thrust, contact,
          timeout, pairs, squared_limit, clock, timed, stamp, stepping):
-    """`run`, compiled: (substeps done, and of the next one: arrived, thrusting, positions,
-    velocities), and the moves completed and abandoned."""
+    """`run`, compiled: (substeps done, and of the next one: arrived, thrusting, positions),
+    and the moves completed and abandoned."""
     completed = abandoned = 0
     n = moving.size
     for k in range(count):
@@ -199,7 +199,7 @@ def _run(count, step, each, h, dt, moving, anchor, flank, between, goal, home, r
         completed += done
         abandoned += gave_up
         if there.size or stretched_beyond(pairs, pos, squared_limit).any():
-            return k, there, thrusting, pos.copy(), vel.copy(), completed, abandoned
+            return k, there, thrusting, pos.copy(), completed, abandoned
         if thrusting:
             module_force[:] = force
             _write_forces(each, h)
@@ -207,8 +207,7 @@ def _run(count, step, each, h, dt, moving, anchor, flank, between, goal, home, r
             _timed_step(step, h, dt, clock, stamp, stepping)
         else:
             step(h.space, dt)
-    empty = np.zeros((0, 2))
-    return count, np.zeros(0, np.int64), False, empty, empty, completed, abandoned
+    return count, np.zeros(0, np.int64), False, np.zeros((0, 2)), completed, abandoned
 
 
 def run(native: NativeBodies, count: int, dt: float, moves: Moves, walkers: np.ndarray,
@@ -218,10 +217,10 @@ def run(native: NativeBodies, count: int, dt: float, moves: Moves, walkers: np.n
     given as it is (perfect motors) through `module_force`, its rows of the force records;
     stops at the first substep in which a mover arrives or a bond in `pairs` is stretched
     beyond the square root of `squared_limit`, after its motors have run and before anything
-    else. Returns (substeps done, arrived, thrusting, positions, velocities): the last four of
-    the substep not done, if one is left."""
+    else. Returns (substeps done, arrived, thrusting, positions): the last three of the
+    substep not done, if one is left."""
     drive = moves.drive
-    done, there, thrusting, pos, vel, completed, abandoned = _run(
+    done, there, thrusting, pos, completed, abandoned = _run(
         count, space_step, each_body, native.handles, dt, moves.moving, moves.anchor,
         moves.flank, moves.between, moves.goal, moves.home, moves.returning, moves.elapsed,
         walkers, walk_pivot, walk_target, force, module_force, drive.thrust, drive.contact,
@@ -229,4 +228,4 @@ def run(native: NativeBodies, count: int, dt: float, moves: Moves, walkers: np.n
         native.stepping)
     moves.completed += completed
     moves.abandoned += abandoned
-    return done, there, thrusting, pos, vel
+    return done, there, thrusting, pos

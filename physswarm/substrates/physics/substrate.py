@@ -63,8 +63,8 @@ class PhysicsSubstrate:
 
     name = "physics"
     hardware: hardware.Hardware  # set by hardware.fit
-    #: Run quiet substeps in compiled code; False runs each in Python, where Pymunk's own
-    #: stepping can be timed (the benchmark) and the two paths compared (a test).
+    #: Run quiet substeps in compiled code; False runs each in Python (a test compares the
+    #: two paths).
     compiled = True
 
     def __init__(self, world: World, controller, rng: np.random.Generator,
@@ -260,8 +260,8 @@ class PhysicsSubstrate:
         bond breaks run in compiled code (`native.run`); the others, and every substep of
         imperfect motors, finish here. Either way gives the same bytes."""
         while count > 0:
-            if self.compiled and native.AVAILABLE and self.hardware.rng is None:
-                done, arrived, thrusting, pos, _ = native.run(
+            if self.compiled and native.AVAILABLE and self.hardware.exact_motors:
+                done, arrived, thrusting, pos = native.run(
                     self.native, count, self.params.dt, self.moves, walkers, self.walk_pivot,
                     self.walk_target, self._force, self.bodies.module_force, self.bonds.pairs,
                     self.bonds.squared_limit)
