@@ -97,6 +97,21 @@ def test_against_an_earlier_report_each_claim_shows_its_verdicts_and_the_ratio_o
     assert not (tmp_path / "other.md").exists()
 
 
+def test_the_earlier_report_is_named_under_the_heading_when_said(report, tmp_path, capsys):
+    before = tmp_path / "before"
+    before.mkdir()
+    (before / "claims.json").write_text(json.dumps([_claim("a", "holds", "holds")]))
+    page = tmp_path / "battery.md"
+    assert main(["docs", "battery", str(report), "--before", str(before), "--before-is",
+                 "the code before the solver change", "--out", str(page)]) == 0
+    assert ("## Against the earlier report\n\nHere \"before\" is the code before the solver "
+            "change, and \"now\" this page's.\n\n| claim |") in page.read_text()
+    capsys.readouterr()
+    assert main(["docs", "battery", str(report), "--before-is", "x", "--out",
+                 str(tmp_path / "alone.md")]) == 2
+    assert "--before-is" in capsys.readouterr().err and not (tmp_path / "alone.md").exists()
+
+
 @pytest.mark.parametrize("broken", ["[]", "{}", "not json", None])
 def test_a_folder_that_is_not_a_report_is_one_line_and_writes_nothing(broken, tmp_path, capsys):
     folder = tmp_path / "report"

@@ -61,6 +61,9 @@ def _add_results(docs) -> None:
     p_bat.add_argument("--before", type=Path, metavar="REPORT",
                        help="an earlier report of the same claims (before a change of the "
                             "model): each claim's verdict and first sample then and now")
+    p_bat.add_argument("--before-is", metavar="TEXT",
+                       help="what the earlier report is, in words, for the line under the "
+                            "comparison's heading (e.g. 'the code before the solver change')")
     p_bat.set_defaults(handler=cmd_battery)
     p_twin = docs.add_parser("twin", help="the twin's results page, from the folder physswarm "
                                           "twin wrote (twin.md, ablation.md)")
@@ -99,9 +102,11 @@ def _folder(path: Path, what: str) -> Path:
 def cmd_battery(args) -> int:
     from physswarm.cli import docs_results
 
+    if args.before_is is not None and args.before is None:
+        raise UsageError("--before-is says what the --before report is: give --before too")
     before = None if args.before is None else _folder(args.before, "--before report")
     docs_results.write_page(args.out, docs_results.battery_page(_folder(args.report, "report"),
-                                                                before))
+                                                                before, args.before_is))
     print(f"wrote {args.out}")
     return DONE
 

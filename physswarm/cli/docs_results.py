@@ -154,22 +154,26 @@ def _provenance(report: Path) -> dict:
     return {}
 
 
-def _heading(record: dict, before: dict) -> tuple[str, str]:
+def _heading(record: dict, before: dict, before_is: str | None = None) -> tuple[str, str]:
     """The comparison's (heading, line under it): against another controller's report, it
-    names that one ("before" is then the other controller, not an earlier model)."""
+    names that one ("before" is then the other controller, not an earlier model); `before_is`
+    says in words what the earlier report is."""
     if record.get("controller") == before.get("controller"):
-        return "Against the earlier report", ""
+        return "Against the earlier report", ("" if before_is is None else
+                                              f"Here \"before\" is {before_is}, and \"now\" "
+                                              f"this page's.")
     other = before.get("controller")
     name = "the claims' own controllers" if other is None else f"`{other}`"
     return (f"Against {name}", f"Here \"before\" is the report of the same claims with "
             f"{name}, and \"now\" this page's.")
 
 
-def battery_page(report: Path, before: Path | None = None) -> str:
+def battery_page(report: Path, before: Path | None = None, before_is: str | None = None) -> str:
     results, substrates = _claims(report)
     record = _provenance(report)
     against = "" if before is None else "\n" + _against(
-        results, _claims(before)[0], substrates, _heading(record, _provenance(before)))
+        results, _claims(before)[0], substrates,
+        _heading(record, _provenance(before), before_is))
     header = ["claim", "paper"] + [f"{s} {h}" for s in substrates for h in ("medians", "verdict")]
     if {"lattice", "physics"} <= set(substrates):
         header.append("physics / lattice, first sample [95%]")
