@@ -16,6 +16,7 @@ from physswarm.substrates.lattice.substrate import LatticeSubstrate
 from physswarm.substrates.physics.substrate import PhysicsSubstrate
 from physswarm.substrates.physics.contention import neighbour_lists, take_turns
 from physswarm.substrates.physics.neighbours import Grid, pairs_near
+from physswarm.substrates.physics.sensing import FaceDirections
 from physswarm.substrates.physics.substrate import EXCLUSION
 from physswarm.core.view import FACES
 
@@ -421,6 +422,10 @@ def test_grid_queries_match_brute_force(seed):
     rng = np.random.default_rng(seed)
     points = rng.random((400, 2)) * [30, 12] + 5
     grid = Grid.build(points, 2.5)
+    cells = ((points - points.min(axis=0)) // 2.5).astype(int)
+    code = cells[:, 1] * grid.shape[0] + cells[:, 0]
+    assert np.array_equal(grid.members, np.argsort(code, kind="stable"))  # by cell, stable
+    assert np.array_equal(np.diff(grid.starts), np.bincount(code, minlength=grid.starts.size - 1))
     d2 = ((points[:, None] - points[None]) ** 2).sum(axis=2)
     pairs, squared = grid.pairs_within(2.5)
     expected = np.argwhere(np.triu(d2 <= 2.5 ** 2, k=1))
@@ -460,3 +465,14 @@ def _contact_fractions(a, b, points, radius, ignore):
     t[np.isnan(t)] = np.inf
     t[(np.arange(len(points))[None, None, :] == ignore[:, :, None]).any(axis=1)] = np.inf
     return t
+
+
+def test_face_directions_are_worked_out_again_only_when_the_angles_change():
+    faces = FaceDirections()
+    angles = np.array([0.0, 0.5])
+    first = faces(angles)
+    expected = angles[:, None] + np.arange(FACES) * (np.pi / 3)
+    assert np.array_equal(first, np.stack([np.cos(expected), np.sin(expected)], axis=-1))
+    assert faces(angles.copy()) is first
+    turned = faces(np.array([0.0, 0.6]))
+    assert turned is not first and np.array_equal(turned[1, 0], [np.cos(0.6), np.sin(0.6)])

@@ -29,14 +29,8 @@ class Grid:
     @classmethod
     def build(cls, points: np.ndarray, cell: float) -> "Grid":
         points = np.ascontiguousarray(points, dtype=np.float64)
-        origin = points.min(axis=0) if len(points) else np.zeros(2)
-        span = (points.max(axis=0) - origin) if len(points) else np.zeros(2)
-        shape = tuple(int(s) for s in np.floor(span / cell).astype(np.int64) + 1)
-        code = _cell_codes(points, origin, cell, shape[0])
-        members = np.argsort(code, kind="stable")
-        starts = np.zeros(shape[0] * shape[1] + 1, dtype=np.int64)
-        np.cumsum(np.bincount(code, minlength=shape[0] * shape[1]), out=starts[1:])
-        return cls(points, cell, origin, shape, members, starts)
+        origin, nx, ny, members, starts = _binned(points, cell)
+        return cls(points, cell, origin, (nx, ny), members, starts)
 
     def pairs_within(self, radius: float) -> tuple[np.ndarray, np.ndarray]:
         """(pairs (K, 2) with i < j, squared distances (K,)) of the centres at most `radius`
@@ -69,13 +63,32 @@ class Grid:
 
 
 @numba.njit(cache=True)
-def _cell_codes(points, origin, cell, nx):
-    code = np.empty(points.shape[0], dtype=np.int64)
-    for i in range(points.shape[0]):
+def _binned(points, cell):
+    """(origin, nx, ny, members, starts) of `Grid`: the cells span the points from their
+    lowest corner, and the members are sorted by cell, each cell's in index order (a counting
+    sort)."""
+    n = points.shape[0]
+    origin, top = np.zeros(2), np.zeros(2)
+    if n:
+        for d in range(2):
+            origin[d], top[d] = points[:, d].min(), points[:, d].max()
+    nx = int(np.floor((top[0] - origin[0]) / cell)) + 1
+    ny = int(np.floor((top[1] - origin[1]) / cell)) + 1
+    code = np.empty(n, dtype=np.int64)
+    starts = np.zeros(nx * ny + 1, dtype=np.int64)
+    for i in range(n):
         cx = int((points[i, 0] - origin[0]) / cell)
         cy = int((points[i, 1] - origin[1]) / cell)
         code[i] = cy * nx + cx
-    return code
+        starts[code[i] + 1] += 1
+    for c in range(nx * ny):
+        starts[c + 1] += starts[c]
+    filled = starts[:-1].copy()
+    members = np.empty(n, dtype=np.int64)
+    for i in range(n):
+        members[filled[code[i]]] = i
+        filled[code[i]] += 1
+    return origin, nx, ny, members, starts
 
 
 @numba.njit(cache=True)

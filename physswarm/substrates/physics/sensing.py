@@ -35,7 +35,7 @@ import numpy as np
 from physswarm.core import light as lightlib
 from physswarm.core.geometry import NEXT_FACE, SQRT3_2
 from physswarm.substrates.physics.motion import ARRIVAL
-from physswarm.substrates.physics.neighbours import Grid
+from physswarm.substrates.physics.neighbours import Grid, _any_within, _first_contact
 from physswarm.core.view import (FACES, LIGHT_LIT, LIGHT_NONE, LIGHT_SHADOWED, FaceView, Memory,
                                   memory_rows, routed_view)
 
@@ -129,15 +129,6 @@ def rect_distance(points: np.ndarray, rects: np.ndarray) -> np.ndarray:
     return np.hypot(dx, dy).min(axis=1)
 
 
-def walled(points: np.ndarray, geo: Geometry) -> np.ndarray:
-    """(n,) True where a module centred at the point would overlap a wall or the arena edge."""
-    x0, y0, x1, y1 = geo.bounds
-    r = geo.radius * SLOT_CLEARANCE
-    outside = ((points[:, 0] < x0 + r) | (points[:, 0] > x1 - r)
-               | (points[:, 1] < y0 + r) | (points[:, 1] > y1 - r))
-    return outside | (rect_distance(points, geo.walls) < r)
-
-
 @numba.njit(cache=True)
 def far_intersection(ax, ay, bx, by, awayx, awayy, c):
     """Point at distance c from both a and b (on the side away from `away`); where a and b are
@@ -199,46 +190,46 @@ def empty_face_slots(positions, face_dir, neighbour, contact):
     return mod, face, out, piv, flk, pivot, flank
 
 
-def fit_slots(grid: Grid, mod: np.ndarray, own: np.ndarray, slots: np.ndarray,
-              piv: np.ndarray, flk: np.ndarray, squeezes: np.ndarray, geo: Geometry
-              ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Which of the slots of empty faces fit: (slots, fits, anchors), one row per face.
+class FaceDirections:
+    """The faces' unit vectors (n, 6, 2) for the modules' angles, worked out again only when
+    the angles change: module rotation is locked, so in a run they never do."""
 
-    Row q is a face of module `mod[q]` (at `own[q]`) with slot `slots[q]`, pivot `piv[q]` and,
-    if flanked, second flanker `flk[q]` (-1 if not). A flanked slot that another module crowds
-    becomes, where `squeezes[q]` (an active module: it keeps bonds to its flankers as it
-    squeezes), the gap-closing slot where the mover first touches that module, its anchor.
-    """
-    fits = ~grid.any_within(slots, geo.contact * SLOT_CLEARANCE, besides=mod)
-    anchor = piv.copy()
-    closing = np.flatnonzero((flk >= 0) & ~fits & squeezes)
-    if closing.size:
-        ignore = np.stack([mod[closing], piv[closing], flk[closing]], axis=1)
-        part, met = grid.first_contact(own[closing], slots[closing], geo.contact, ignore)
-        slots = slots.copy()
-        slots[closing] = own[closing] + part[:, None] * (slots[closing] - own[closing])
-        fits[closing] = met >= 0
-        anchor[closing] = met
-    fits &= np.linalg.norm(slots - own, axis=1) >= ARRIVAL * geo.contact
-    return slots, fits, anchor
+    def __init__(self):
+        self._angles: np.ndarray | None = None
+        self._directions = np.zeros((0, FACES, 2))
+
+    def __call__(self, angles: np.ndarray) -> np.ndarray:
+        if self._angles is None or not np.array_equal(angles, self._angles):
+            face_angle = angles[:, None] + np.arange(FACES)[None, :] * SECTOR
+            self._directions = np.stack([np.cos(face_angle), np.sin(face_angle)], axis=-1)
+            self._angles = angles.copy()
+        return self._directions
 
 
 def sense(positions: np.ndarray, angles: np.ndarray, active: np.ndarray, bonds, geo: Geometry,
-          moving: np.ndarray | None = None) -> Sensed:
+          moving: np.ndarray | None = None, faces: FaceDirections | None = None) -> Sensed:
     """The face view of every module from the current body state (`bonds`: a `Bonds`;
-    `moving` modules do not latch until their move ends)."""
+    `moving` modules do not latch until their move ends; `faces`: the substrate's face
+    directions, kept between sensings)."""
     n = len(positions)
     grid = Grid.build(positions, geo.exclusion)
-    near, close, seen_mask, contact_mask, latchable = _pairs(grid, active, bonds, geo, moving, n)
-    on_face = _faces_seen(close[contact_mask], positions, angles, n)  # module seen (any state)
-    is_active_nb = (on_face >= 0) & active[np.maximum(on_face, 0)]
-    neighbour = np.where(is_active_nb, on_face, -1)
-    dormant_there = (on_face >= 0) & ~is_active_nb
-    slots, pivot, flank, anchor, wall, crowded = _slots(grid, positions, angles, active,
-                                                        neighbour, geo)
-    blocked = dormant_there | wall | crowded  # all on empty faces
+    near, squared = grid.pairs_within(geo.exclusion)
+    free = np.ones(n, bool) if moving is None else ~moving
+    close, seen_mask, contact_mask, latchable = classify_pairs(
+        near, squared, geo.latch ** 2, geo.touch ** 2, active, bonds.keys, free, n)
+    obs, oth, dy, dx, own_angle = contact_bearings(close[contact_mask], positions, angles)
+    on_face = place_on_faces(obs, oth, np.arctan2(dy, dx) - own_angle, n)  # any state
+    face_dir = (faces or FaceDirections())(angles)
     seen = close[seen_mask]
-    linked = see_each_other(neighbour, seen[:, 0] * n + seen[:, 1], n)  # seen is sorted
+    clearance = geo.contact * SLOT_CLEARANCE
+    x0, y0, x1, y1 = geo.bounds
+    wall_clearance = geo.radius * SLOT_CLEARANCE
+    neighbour, slots, pivot, flank, anchor, blocked, wall, linked = face_slots(
+        positions, face_dir, on_face, active, seen[:, 0] * n + seen[:, 1], geo.contact,
+        clearance * clearance, ARRIVAL * geo.contact, grid.origin, grid.cell, grid.shape[0],
+        grid.shape[1], grid.members, grid.starts, np.asarray(geo.walls, np.float64).reshape(-1, 4),
+        x0 + wall_clearance, y0 + wall_clearance, x1 - wall_clearance, y1 - wall_clearance,
+        wall_clearance)
     view = routed_view(np.arange(n), neighbour, _scan_rank(positions, geo), blocked=blocked,
                        wall=wall, linked=linked, light_dir=np.zeros((n, 2)),
                        light=np.zeros(n, np.int8))
@@ -246,57 +237,122 @@ def sense(positions: np.ndarray, angles: np.ndarray, active: np.ndarray, bonds, 
                   pivot=pivot, flank=flank, anchor=anchor)
 
 
-def _pairs(grid: Grid, active: np.ndarray, bonds, geo: Geometry, moving: np.ndarray | None,
-           n: int):
-    """The pairs within the exclusion distance (`near`); those within latching distance,
-    sorted by pair (`close`), with which of them see each other (both active, touching or
-    bonded) and which are contacts (seen, or touching); and the pairs free to latch."""
-    near, squared = grid.pairs_within(geo.exclusion)
-    within = np.flatnonzero(squared <= geo.latch ** 2)
-    within = within[np.argsort(near[within, 0] * n + near[within, 1])]
-    close = near[within]  # sorted by pair
-    touching = squared[within] <= geo.touch ** 2
-    both_active = active[close[:, 0]] & active[close[:, 1]]
-    bonded = bonds.has(close[:, 0], close[:, 1])
-    seen_mask = both_active & (touching | bonded)
-    contact_mask = seen_mask | touching  # dormant modules are seen as obstacles when touching
-    free = np.ones(n, bool) if moving is None else ~moving
-    latchable = close[both_active & ~bonded & free[close[:, 0]] & free[close[:, 1]]]
-    return near, close, seen_mask, contact_mask, latchable
+@numba.njit(cache=True)
+def classify_pairs(near, squared, latch2, touch2, active, bond_keys, free, n):
+    """Of the pairs within the exclusion distance (`near`, i < j, with their `squared`
+    distances): those within latching distance, sorted by pair (`close`), with which of them
+    see each other (both active, touching or bonded), which are contacts (seen, or touching:
+    dormant modules are seen as obstacles when touching), and the pairs free to latch (both
+    active and `free`, not bonded). `bond_keys`: the bonds' sorted pair keys i * n + j."""
+    within = np.flatnonzero(squared <= latch2)
+    keys = near[within, 0] * n + near[within, 1]
+    order = np.argsort(keys)  # the keys are distinct: any sort gives this order
+    m = within.size
+    close = np.empty((m, 2), dtype=np.int64)
+    seen = np.empty(m, dtype=np.bool_)
+    contact = np.empty(m, dtype=np.bool_)
+    latch = np.empty(m, dtype=np.bool_)
+    for q in range(m):
+        k, key = within[order[q]], keys[order[q]]
+        i, j = near[k, 0], near[k, 1]
+        close[q, 0], close[q, 1] = i, j
+        touching = squared[k] <= touch2
+        both_active = active[i] and active[j]
+        at = min(np.searchsorted(bond_keys, key), bond_keys.size - 1)
+        bonded = bond_keys.size > 0 and bond_keys[at] == key
+        seen[q] = both_active and (touching or bonded)
+        contact[q] = seen[q] or touching
+        latch[q] = both_active and not bonded and free[i] and free[j]
+    return close, seen, contact, close[np.flatnonzero(latch)]
 
 
-def _faces_seen(pairs: np.ndarray, positions: np.ndarray, angles: np.ndarray, n: int
-                ) -> np.ndarray:
-    """(n, 6) module seen on each face: the contacts `pairs` taken both ways, each placed on
-    the observer's face that holds its bearing."""
-    obs = np.concatenate([pairs[:, 0], pairs[:, 1]])
-    oth = np.concatenate([pairs[:, 1], pairs[:, 0]])
-    rel = positions[oth] - positions[obs]
-    bearing = np.arctan2(rel[:, 1], rel[:, 0]) - angles[obs]
-    return place_on_faces(obs, oth, bearing, n)
+@numba.njit(cache=True)
+def contact_bearings(pairs, positions, angles):
+    """The contacts `pairs` taken both ways: (observer, other, dy, dx, the observer's angle),
+    the bearing in the observer's frame being arctan2(dy, dx) - angle."""
+    m = pairs.shape[0]
+    obs, oth = np.empty(2 * m, dtype=np.int64), np.empty(2 * m, dtype=np.int64)
+    dy, dx, angle = np.empty(2 * m), np.empty(2 * m), np.empty(2 * m)
+    for q in range(2 * m):
+        a, b = (pairs[q, 0], pairs[q, 1]) if q < m else (pairs[q - m, 1], pairs[q - m, 0])
+        obs[q], oth[q] = a, b
+        dx[q] = positions[b, 0] - positions[a, 0]
+        dy[q] = positions[b, 1] - positions[a, 1]
+        angle[q] = angles[a]
+    return obs, oth, dy, dx, angle
 
 
-def _slots(grid: Grid, positions: np.ndarray, angles: np.ndarray, active: np.ndarray,
-           neighbour: np.ndarray, geo: Geometry):
-    """Each face's slot (an occupied face's slot is its neighbour's place), pivot, flanker
-    and anchor, and which empty faces have their slot in a wall or too crowded to fit."""
-    n = len(positions)
-    face_angle = angles[:, None] + np.arange(FACES)[None, :] * SECTOR
-    face_dir = np.stack([np.cos(face_angle), np.sin(face_angle)], axis=-1)  # (n, 6, 2)
-    slots = positions[:, None, :] + geo.contact * face_dir
-    mod, fc, empty_slots, piv, flk, pivot, flank = empty_face_slots(positions, face_dir,
-                                                                     neighbour, geo.contact)
-    own = positions[mod]
-    empty_slots, fits, anchor_of = fit_slots(grid, mod, own, empty_slots, piv, flk, active[mod],
-                                             geo)
-    slots[mod, fc] = empty_slots
+@numba.njit(cache=True)
+def face_slots(positions, face_dir, on_face, active, seen_keys, contact, clearance2, arrival,
+               origin, cell, nx, ny, members, starts, walls, left, bottom, right, top,
+               wall_clearance):
+    """Each face's active neighbour, slot, pivot, flanker and anchor (see the module's
+    docstring), which faces are blocked (a dormant module on it, or an empty face whose slot
+    is in a wall (`wall`) or too crowded to fit) and which neighbours side by side see each
+    other (their pair key among the sorted `seen_keys`). An occupied face's slot is its
+    neighbour's place one diameter out. The grid of the centres (`origin` ... `starts`, a
+    `Grid` of cells `cell` wide) answers which slots fit; a slot fits within the arena's
+    inner bounds (`left` ... `top`) and `wall_clearance` of every wall rectangle."""
+    n = positions.shape[0]
+    neighbour = on_face.copy()
+    dormant_there = np.zeros((n, 6), dtype=np.bool_)
+    for i in range(n):
+        for k in range(6):
+            if on_face[i, k] >= 0 and not active[on_face[i, k]]:
+                neighbour[i, k] = -1
+                dormant_there[i, k] = True
+    slots = np.empty((n, 6, 2))
+    for i in range(n):
+        for k in range(6):
+            for d in range(2):
+                slots[i, k, d] = positions[i, d] + contact * face_dir[i, k, d]
+    mod, fc, empty, piv, flk, pivot, flank = empty_face_slots(positions, face_dir, neighbour,
+                                                              contact)
+    assert clearance2 <= cell * cell
+    fits = ~_any_within(empty, positions, origin, cell, nx, ny, members, starts, clearance2,
+                        mod)
     anchor = pivot.copy()
-    anchor[mod, fc] = anchor_of
-    wall = np.zeros((n, FACES), dtype=bool)
-    wall[mod, fc] = walled(empty_slots, geo)
-    crowded = np.zeros((n, FACES), dtype=bool)
-    crowded[mod, fc] = ~fits
-    return slots, pivot, flank, anchor, wall, crowded
+    for q in range(mod.size):
+        i = mod[q]
+        if flk[q] >= 0 and not fits[q] and active[i]:
+            # crowded, flanked, an active mover: the gap-closing slot where it first touches
+            ignore = np.array([[i, piv[q], flk[q]]])
+            start, end = positions[i:i + 1], empty[q:q + 1]
+            half = 0.5 * np.sqrt((end[0, 0] - start[0, 0]) ** 2 + (end[0, 1] - start[0, 1]) ** 2)
+            assert half + contact <= cell
+            part, met = _first_contact(start, end, positions, origin, cell, nx, ny, members,
+                                       starts, contact, ignore)
+            for d in range(2):
+                empty[q, d] = positions[i, d] + part[0] * (empty[q, d] - positions[i, d])
+            fits[q] = met[0] >= 0
+            anchor[i, fc[q]] = met[0]
+        else:
+            anchor[i, fc[q]] = piv[q]
+        ox, oy = empty[q, 0] - positions[i, 0], empty[q, 1] - positions[i, 1]
+        fits[q] = fits[q] and np.sqrt(ox * ox + oy * oy) >= arrival
+    wall = np.zeros((n, 6), dtype=np.bool_)
+    blocked = dormant_there.copy()
+    for q in range(mod.size):
+        i, k = mod[q], fc[q]
+        slots[i, k, 0], slots[i, k, 1] = empty[q, 0], empty[q, 1]
+        wall[i, k] = _in_wall(empty[q, 0], empty[q, 1], walls, left, bottom, right, top,
+                              wall_clearance)
+        blocked[i, k] = dormant_there[i, k] or wall[i, k] or not fits[q]
+    return (neighbour, slots, pivot, flank, anchor, blocked, wall,
+            see_each_other(neighbour, seen_keys, n))
+
+
+@numba.njit(cache=True)
+def _in_wall(x, y, walls, left, bottom, right, top, clearance):
+    """Would a module centred at (x, y) overlap a wall or the arena edge?"""
+    if x < left or x > right or y < bottom or y > top:
+        return True
+    for w in range(walls.shape[0]):
+        dx = max(max(walls[w, 0] - x, 0.0), x - walls[w, 2])
+        dy = max(max(walls[w, 1] - y, 0.0), y - walls[w, 3])
+        if np.hypot(dx, dy) < clearance:
+            return True
+    return False
 
 
 def _scan_rank(positions: np.ndarray, geo: Geometry) -> np.ndarray:

@@ -35,7 +35,8 @@ from physswarm.substrates.physics import native
 from physswarm.substrates.physics.joints import Bonds
 from physswarm.substrates.physics.motion import Drive, Moves
 from physswarm.substrates.physics.neighbours import Grid, pairs_near
-from physswarm.substrates.physics.sensing import Geometry, Sensed, sense, sense_light, subview
+from physswarm.substrates.physics.sensing import (FaceDirections, Geometry, Sensed, sense,
+                                                  sense_light, subview)
 from physswarm.substrates.physics.space import Bodies, arena_bounds, build_space
 from physswarm.core.snapshot import Scene, Snapshot
 from physswarm.core.view import Memory
@@ -103,6 +104,7 @@ class PhysicsSubstrate:
         self.settle = settle_substeps(world.params)  # substeps without thrust ending a step
         self.memory = Memory.of_controller(controller, n)
         self.source = world.cell_centre(*world.light_source) if world.light else None
+        self.face_directions = FaceDirections()
         self.scene = Scene(size=world.extent, walls=walls,
                            light=None if self.source is None else tuple(self.source),
                            reach_radius=REACH_RADIUS * contact, radius=prm.module_radius)
@@ -121,7 +123,7 @@ class PhysicsSubstrate:
         """Positions, velocities, angles and the face view, read afresh from the bodies."""
         self.positions, self.velocities, self.angles = self.bodies.state()
         self.sensed = sense(self.positions, self.angles, self.active, self.bonds, self.geo,
-                            self.moves.moving)
+                            self.moves.moving, self.face_directions)
         return self.sensed
 
     def view(self, rows: np.ndarray):
