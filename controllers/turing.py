@@ -19,11 +19,11 @@ from dataclasses import dataclass, fields
 from functools import cached_property, lru_cache
 from typing import NamedTuple
 
-import numba
 import numpy as np
 
 from physswarm.core.contract import MessageChannel
 from physswarm.core.geometry import NEXT_FACE
+from physswarm.core.jit import njit
 from physswarm.core.keys import Key, one_of
 from physswarm.core.view import FACE_DIRECTIONS, FACES, LIGHT_LIT, LIGHT_SHADOWED, FaceView
 
@@ -459,7 +459,7 @@ class CompiledMoves(NamedTuple):
     rule: tuple
 
 
-@numba.njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy")
 def move_face(occupied, empty, linked, own, neighbour_potential, heard, dots, light, noise, rule):
     """One module's `choose_moves`, with the same arithmetic in the same order (so the same
     answer, to the bit): its guard and candidate rule by table, then the force."""

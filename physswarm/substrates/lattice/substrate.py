@@ -17,9 +17,9 @@ import dataclasses
 import heapq
 from typing import Callable
 
-import numba
 import numpy as np
 
+from physswarm.core.jit import njit
 from physswarm.hardware import imperfect as hardware
 from physswarm.core import light
 from physswarm.core.contract import MessageChannel, PerfectChannel, control_step
@@ -36,7 +36,7 @@ REACH_RADIUS = 1.0 + 1e-6
 REVISIT_DRAWS = 4
 
 
-@numba.njit(cache=True)
+@njit(cache=True)
 def settle(cells, rank, stays, within_two, blocking):
     """Which waiting modules can act now: those with no earlier waiting module within two
     cells that moves or is itself unsettled. A scan in turn order, marking cells that block.
@@ -58,7 +58,7 @@ def settle(cells, rank, stays, within_two, blocking):
     return settled
 
 
-@numba.njit(cache=True)
+@njit(cache=True)
 def act_one_at_a_time(kernel, rule, order, by_cell, rank, cell, occupant, active, neighbours,
                       wall, values, values_on_cell, dots, dots_on_cell, light_code, noise, draws):
     """The moves with a compiled decision (`controllers.turing.CompiledMoves`): each module

@@ -11,11 +11,12 @@ order, which is what `take_turns` does (tests compare it with the passes).
 
 from __future__ import annotations
 
-import numba
 import numpy as np
 
+from physswarm.core.jit import njit
 
-@numba.njit(cache=True)
+
+@njit(cache=True)
 def neighbour_lists(pairs, n):
     """Adjacency of the undirected `pairs` among n modules: module m's neighbours are
     ``others[starts[m]:starts[m + 1]]``, in the order of `pairs`."""
@@ -36,7 +37,7 @@ def neighbour_lists(pairs, n):
     return starts, others
 
 
-@numba.njit(cache=True)
+@njit(cache=True)
 def take_turns(order, starts, others, eligible, moves):
     """The modules that decide this round (sorted), given the modules `eligible` to start,
     the turn `order` (ascending draw), the neighbourhoods (`neighbour_lists`) and whether

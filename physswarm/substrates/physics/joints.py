@@ -10,9 +10,10 @@ the same sequence in every run.
 
 from __future__ import annotations
 
-import numba
 import numpy as np
 import pymunk
+
+from physswarm.core.jit import njit
 
 
 def member(values: np.ndarray, sorted_keys: np.ndarray) -> np.ndarray:
@@ -99,7 +100,7 @@ class Bonds:
         return broke
 
 
-@numba.njit(cache=True)
+@njit(cache=True)
 def stretched_beyond(pairs, positions, squared_limit):
     """Which pairs are farther apart than the square root of `squared_limit`. Runs every
     substep over every bond, so it is one compiled loop with no square roots."""
@@ -111,7 +112,7 @@ def stretched_beyond(pairs, positions, squared_limit):
     return over
 
 
-@numba.njit(cache=True)
+@njit(cache=True)
 def _new_keys(pairs, n, keys):
     """The sorted, distinct keys min * n + max of `pairs` that the sorted `keys` lack: what
     `Bonds.add` latches (called at every arrival, mostly with nothing new)."""
@@ -128,7 +129,7 @@ def _new_keys(pairs, n, keys):
     return np.unique(found[:count])
 
 
-@numba.njit(cache=True)
+@njit(cache=True)
 def _merged(keys, new, n):
     """The sorted `keys` with the sorted `new` ones (none of them among `keys`) merged in, and
     the module pairs (key // n, key % n) of the result: the bond table after `Bonds.add`."""

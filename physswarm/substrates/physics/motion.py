@@ -28,8 +28,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import numba
 import numpy as np
+
+from physswarm.core.jit import njit
 
 #: The brake takes over this close to the goal (fraction of a contact distance).
 BRAKE_RANGE = 0.25
@@ -50,7 +51,7 @@ class Drive:
     contact: float
 
 
-@numba.njit(cache=True)
+@njit(cache=True)
 def _thrust(tx, ty, position, velocity, final, thrust, reach):
     """The motor's thrust (x, y) towards the target (tx, ty); where `final` is False the target
     is a waypoint to pass through at full thrust, not a place to stop at."""
@@ -125,7 +126,7 @@ class Moves:
         return there, thrusting
 
 
-@numba.njit(cache=True)
+@njit(cache=True)
 def _advance(moving, anchor, flank, between, goal, home, returning, elapsed, positions,
              velocities, walkers, walk_pivot, walk_target, force, thrust, contact, timeout):
     """`Moves.advance`, in one compiled pass over the modules (a substep's control costs one

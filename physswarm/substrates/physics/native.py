@@ -30,6 +30,7 @@ from numba import types
 from numba.core import cgutils
 from numba.extending import intrinsic
 
+from physswarm.core.jit import njit
 from physswarm.substrates.physics.joints import stretched_beyond
 from physswarm.substrates.physics.motion import Moves, _advance
 
@@ -141,12 +142,12 @@ def _pointer(typingctx, address):
     return types.voidptr(address), codegen
 
 
-@numba.njit(cache=True)
+@njit(cache=True)
 def _int32_at(address):
     return numba.carray(_pointer(address), 1, np.int32)
 
 
-@numba.njit(cache=True)
+@njit(cache=True)
 def _read_records(each, h):
     """Every body's position and velocity records, as pymunk.batch.get_space_bodies reads
     them (a view of the batch array, valid until the next read)."""
@@ -157,7 +158,7 @@ def _read_records(each, h):
     return numba.carray(_pointer(arr), num, np.float64).reshape((num // h.stride, h.stride))
 
 
-@numba.njit(cache=True)
+@njit(cache=True)
 def _write_forces(each, h):
     """pymunk.batch.set_space_bodies of the force records."""
     num = _int32_at(h.force_floats + h.num_at)
@@ -167,13 +168,13 @@ def _write_forces(each, h):
     num[0] = kept
 
 
-@numba.njit(cache=True)
+@njit(cache=True)
 def _seconds(clock, stamp):
     clock(CLOCK_MONOTONIC, stamp.ctypes.data)
     return stamp[0] + 1e-9 * stamp[1]
 
 
-@numba.njit(cache=True)
+@njit(cache=True)
 def _timed_step(step, h, dt, clock, stamp, stepping):
     """Chipmunk's step, its time added to stepping[0] (when a clock is given)."""
     start = _seconds(clock, stamp)
@@ -181,7 +182,7 @@ def _timed_step(step, h, dt, clock, stamp, stepping):
     stepping[0] += _seconds(clock, stamp) - start
 
 
-@numba.njit(cache=True)
+@njit(cache=True)
 def _run(count, step, each, h, dt, moving, anchor, flank, between, goal, home, returning,
          elapsed, walkers, walk_pivot, walk_target, force, module_force, thrust, contact,
          timeout, pairs, squared_limit, clock, timed, stamp, stepping):

@@ -11,8 +11,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import numba
 import numpy as np
+
+from physswarm.core.jit import njit
 
 
 @dataclass(frozen=True)
@@ -62,7 +63,7 @@ class Grid:
                               self.starts, radius, np.asarray(besides, dtype=np.int64))
 
 
-@numba.njit(cache=True)
+@njit(cache=True)
 def _binned(points, cell):
     """(origin, nx, ny, members, starts) of `Grid`: the cells span the points from their
     lowest corner, and the members are sorted by cell, each cell's in index order (a counting
@@ -91,7 +92,7 @@ def _binned(points, cell):
     return origin, nx, ny, members, starts
 
 
-@numba.njit(cache=True)
+@njit(cache=True)
 def _pairs_within(ordered, members, starts, nx, ny, squared_radius):
     """`Grid.pairs_within` on the centres `ordered` by cell."""
     empty = np.empty((0, 2), dtype=np.int64)
@@ -106,7 +107,7 @@ def _pairs_within(ordered, members, starts, nx, ny, squared_radius):
 _FORWARD = np.array([[1, 0], [-1, 1], [0, 1], [1, 1]])
 
 
-@numba.njit(cache=True)
+@njit(cache=True)
 def _scan_pairs(ordered, members, starts, nx, ny, squared_radius, pairs, squared, fill):
     """Counts the pairs within the radius; with `fill`, also writes them out."""
     k = 0
@@ -127,7 +128,7 @@ def _scan_pairs(ordered, members, starts, nx, ny, squared_radius, pairs, squared
     return k
 
 
-@numba.njit(cache=True, inline="always")
+@njit(cache=True, inline="always")
 def _pair(ordered, members, a, b, squared_radius, pairs, squared, fill, k):
     dx = ordered[b, 0] - ordered[a, 0]
     dy = ordered[b, 1] - ordered[a, 1]
@@ -141,7 +142,7 @@ def _pair(ordered, members, a, b, squared_radius, pairs, squared, fill, k):
     return k + 1
 
 
-@numba.njit(cache=True)
+@njit(cache=True)
 def _any_within(queries, points, origin, cell, nx, ny, members, starts, squared_radius, besides):
     hit = np.zeros(queries.shape[0], dtype=np.bool_)
     for q in range(queries.shape[0]):
@@ -166,7 +167,7 @@ def _any_within(queries, points, origin, cell, nx, ny, members, starts, squared_
     return hit
 
 
-@numba.njit(cache=True)
+@njit(cache=True)
 def _first_contact(a, b, points, origin, cell, nx, ny, members, starts, radius, besides):
     """`Grid.first_contact`: the centres that matter are within half a segment plus the radius
     of its middle, so within the 3 x 3 cells around the middle."""
@@ -200,7 +201,7 @@ def _first_contact(a, b, points, origin, cell, nx, ny, members, starts, radius, 
     return fraction, who
 
 
-@numba.njit(cache=True)
+@njit(cache=True)
 def pairs_near(modules, points, candidate, radius):
     """(K, 2) pairs (module, other) of each of `modules` with every `candidate` centre within
     `radius` of it (itself excluded): a direct scan, for the few modules that arrive at once."""

@@ -29,11 +29,11 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import numba
 import numpy as np
 
 from physswarm.core import light as lightlib
 from physswarm.core.geometry import NEXT_FACE, SQRT3_2
+from physswarm.core.jit import njit
 from physswarm.substrates.physics.motion import ARRIVAL
 from physswarm.substrates.physics.neighbours import Grid, _any_within, _first_contact
 from physswarm.core.view import (FACES, LIGHT_LIT, LIGHT_NONE, LIGHT_SHADOWED, FaceView, Memory,
@@ -73,7 +73,7 @@ class Sensed:
     # gap-closing slot the module it touches (-1: none)
 
 
-@numba.njit(cache=True)
+@njit(cache=True)
 def see_each_other(neighbour, seen_keys, n):
     """(n, 6): do the neighbours on faces k and k + 1 see each other (their pair key
     i * n + j, i < j, is among the sorted `seen_keys`)?"""
@@ -88,7 +88,7 @@ def see_each_other(neighbour, seen_keys, n):
     return linked
 
 
-@numba.njit(cache=True)
+@njit(cache=True)
 def place_on_faces(observer, other, bearing, n):
     """(n, 6) module seen on each face (-1: none) from directed contacts (`bearing` in the
     observer's frame). Each contact goes to the face whose sector holds its bearing; of two on
@@ -129,7 +129,7 @@ def rect_distance(points: np.ndarray, rects: np.ndarray) -> np.ndarray:
     return np.hypot(dx, dy).min(axis=1)
 
 
-@numba.njit(cache=True)
+@njit(cache=True)
 def far_intersection(ax, ay, bx, by, awayx, awayy, c):
     """Point at distance c from both a and b (on the side away from `away`); where a and b are
     more than 2c apart, the nearest such point: their midpoint."""
@@ -145,7 +145,7 @@ def far_intersection(ax, ay, bx, by, awayx, awayy, c):
     return midx + side * height * normalx, midy + side * height * normaly
 
 
-@numba.njit(cache=True)
+@njit(cache=True)
 def empty_face_slots(positions, face_dir, neighbour, contact):
     """The slots of the empty faces (see the module's docstring), one row per empty face in
     row-major order: (module, face, slot (m, 2), pivot, flanker), with every face's pivot (the
@@ -237,7 +237,7 @@ def sense(positions: np.ndarray, angles: np.ndarray, active: np.ndarray, bonds, 
                   pivot=pivot, flank=flank, anchor=anchor)
 
 
-@numba.njit(cache=True)
+@njit(cache=True)
 def classify_pairs(near, squared, latch2, touch2, active, bond_keys, free, n):
     """Of the pairs within the exclusion distance (`near`, i < j, with their `squared`
     distances): those within latching distance, sorted by pair (`close`), with which of them
@@ -266,7 +266,7 @@ def classify_pairs(near, squared, latch2, touch2, active, bond_keys, free, n):
     return close, seen, contact, close[np.flatnonzero(latch)]
 
 
-@numba.njit(cache=True)
+@njit(cache=True)
 def contact_bearings(pairs, positions, angles):
     """The contacts `pairs` taken both ways: (observer, other, dy, dx, the observer's angle),
     the bearing in the observer's frame being arctan2(dy, dx) - angle."""
@@ -282,7 +282,7 @@ def contact_bearings(pairs, positions, angles):
     return obs, oth, dy, dx, angle
 
 
-@numba.njit(cache=True)
+@njit(cache=True)
 def face_slots(positions, face_dir, on_face, active, seen_keys, contact, clearance2, arrival,
                origin, cell, nx, ny, members, starts, walls, left, bottom, right, top,
                wall_clearance):
@@ -342,7 +342,7 @@ def face_slots(positions, face_dir, on_face, active, seen_keys, contact, clearan
             see_each_other(neighbour, seen_keys, n))
 
 
-@numba.njit(cache=True)
+@njit(cache=True)
 def _in_wall(x, y, walls, left, bottom, right, top, clearance):
     """Would a module centred at (x, y) overlap a wall or the arena edge?"""
     if x < left or x > right or y < bottom or y > top:
