@@ -112,6 +112,13 @@ def stretched_beyond(pairs, positions, squared_limit):
     return over
 
 
+@njit(cache=True, inline="always")
+def sorted_has(sorted_keys, key):
+    """Is `key` among the sorted `sorted_keys`? (`member` for one key, in compiled code.)"""
+    at = np.searchsorted(sorted_keys, key)
+    return at < sorted_keys.size and sorted_keys[at] == key
+
+
 @njit(cache=True)
 def _new_keys(pairs, n, keys):
     """The sorted, distinct keys min * n + max of `pairs` that the sorted `keys` lack: what
@@ -121,8 +128,7 @@ def _new_keys(pairs, n, keys):
     for k in range(pairs.shape[0]):
         a, b = pairs[k, 0], pairs[k, 1]
         key = min(a, b) * n + max(a, b)
-        at = np.searchsorted(keys, key)
-        if at < keys.size and keys[at] == key:
+        if sorted_has(keys, key):
             continue
         found[count] = key
         count += 1

@@ -34,6 +34,7 @@ import numpy as np
 from physswarm.core import light as lightlib
 from physswarm.core.geometry import NEXT_FACE, SQRT3_2
 from physswarm.core.jit import njit
+from physswarm.substrates.physics.joints import sorted_has
 from physswarm.substrates.physics.motion import ARRIVAL
 from physswarm.substrates.physics.neighbours import Grid, _any_within, _first_contact
 from physswarm.core.view import (FACES, LIGHT_LIT, LIGHT_NONE, LIGHT_SHADOWED, FaceView, Memory,
@@ -82,9 +83,7 @@ def see_each_other(neighbour, seen_keys, n):
         for k in range(6):
             a, b = neighbour[i, k], neighbour[i, NEXT_FACE[k]]
             if a >= 0 and b >= 0:
-                key = min(a, b) * n + max(a, b)
-                at = np.searchsorted(seen_keys, key)
-                linked[i, k] = at < seen_keys.size and seen_keys[at] == key
+                linked[i, k] = sorted_has(seen_keys, min(a, b) * n + max(a, b))
     return linked
 
 
@@ -119,14 +118,22 @@ def place_on_faces(observer, other, bearing, n):
     return on_face
 
 
-def rect_distance(points: np.ndarray, rects: np.ndarray) -> np.ndarray:
+@njit(cache=True, inline="always")
+def _rect_gap(x, y, rect):
+    """Distance from the point (x, y) to the rectangle (x0, y0, x1, y1) (0 inside it)."""
+    dx = max(max(rect[0] - x, 0.0), x - rect[2])
+    dy = max(max(rect[1] - y, 0.0), y - rect[3])
+    return np.hypot(dx, dy)
+
+
+@njit(cache=True)
+def rect_distance(points, rects):
     """(n,) distance from each point to the nearest rectangle (inf if there are none)."""
-    if len(rects) == 0:
-        return np.full(len(points), np.inf)
-    px, py = points[:, 0:1], points[:, 1:2]
-    dx = np.maximum(np.maximum(rects[None, :, 0] - px, 0.0), px - rects[None, :, 2])
-    dy = np.maximum(np.maximum(rects[None, :, 1] - py, 0.0), py - rects[None, :, 3])
-    return np.hypot(dx, dy).min(axis=1)
+    out = np.full(points.shape[0], np.inf)
+    for i in range(points.shape[0]):
+        for w in range(rects.shape[0]):
+            out[i] = min(out[i], _rect_gap(points[i, 0], points[i, 1], rects[w]))
+    return out
 
 
 @njit(cache=True)
@@ -227,7 +234,7 @@ def sense(positions: np.ndarray, angles: np.ndarray, active: np.ndarray, bonds, 
     neighbour, slots, pivot, flank, anchor, blocked, wall, linked = face_slots(
         positions, face_dir, on_face, active, seen[:, 0] * n + seen[:, 1], geo.contact,
         clearance * clearance, ARRIVAL * geo.contact, grid.origin, grid.cell, grid.shape[0],
-        grid.shape[1], grid.members, grid.starts, np.asarray(geo.walls, np.float64).reshape(-1, 4),
+        grid.shape[1], grid.members, grid.starts, geo.walls,
         x0 + wall_clearance, y0 + wall_clearance, x1 - wall_clearance, y1 - wall_clearance,
         wall_clearance)
     view = routed_view(np.arange(n), neighbour, _scan_rank(positions, geo), blocked=blocked,
@@ -258,8 +265,7 @@ def classify_pairs(near, squared, latch2, touch2, active, bond_keys, free, n):
         close[q, 0], close[q, 1] = i, j
         touching = squared[k] <= touch2
         both_active = active[i] and active[j]
-        at = min(np.searchsorted(bond_keys, key), bond_keys.size - 1)
-        bonded = bond_keys.size > 0 and bond_keys[at] == key
+        bonded = sorted_has(bond_keys, key)
         seen[q] = both_active and (touching or bonded)
         contact[q] = seen[q] or touching
         latch[q] = both_active and not bonded and free[i] and free[j]
@@ -295,12 +301,12 @@ def face_slots(positions, face_dir, on_face, active, seen_keys, contact, clearan
     inner bounds (`left` ... `top`) and `wall_clearance` of every wall rectangle."""
     n = positions.shape[0]
     neighbour = on_face.copy()
-    dormant_there = np.zeros((n, 6), dtype=np.bool_)
+    blocked = np.zeros((n, 6), dtype=np.bool_)  # a dormant module there, to begin with
     for i in range(n):
         for k in range(6):
             if on_face[i, k] >= 0 and not active[on_face[i, k]]:
                 neighbour[i, k] = -1
-                dormant_there[i, k] = True
+                blocked[i, k] = True
     slots = np.empty((n, 6, 2))
     for i in range(n):
         for k in range(6):
@@ -326,18 +332,15 @@ def face_slots(positions, face_dir, on_face, active, seen_keys, contact, clearan
                 empty[q, d] = positions[i, d] + part[0] * (empty[q, d] - positions[i, d])
             fits[q] = met[0] >= 0
             anchor[i, fc[q]] = met[0]
-        else:
-            anchor[i, fc[q]] = piv[q]
         ox, oy = empty[q, 0] - positions[i, 0], empty[q, 1] - positions[i, 1]
         fits[q] = fits[q] and np.sqrt(ox * ox + oy * oy) >= arrival
     wall = np.zeros((n, 6), dtype=np.bool_)
-    blocked = dormant_there.copy()
     for q in range(mod.size):
         i, k = mod[q], fc[q]
         slots[i, k, 0], slots[i, k, 1] = empty[q, 0], empty[q, 1]
         wall[i, k] = _in_wall(empty[q, 0], empty[q, 1], walls, left, bottom, right, top,
                               wall_clearance)
-        blocked[i, k] = dormant_there[i, k] or wall[i, k] or not fits[q]
+        blocked[i, k] |= wall[i, k] or not fits[q]
     return (neighbour, slots, pivot, flank, anchor, blocked, wall,
             see_each_other(neighbour, seen_keys, n))
 
@@ -348,9 +351,7 @@ def _in_wall(x, y, walls, left, bottom, right, top, clearance):
     if x < left or x > right or y < bottom or y > top:
         return True
     for w in range(walls.shape[0]):
-        dx = max(max(walls[w, 0] - x, 0.0), x - walls[w, 2])
-        dy = max(max(walls[w, 1] - y, 0.0), y - walls[w, 3])
-        if np.hypot(dx, dy) < clearance:
+        if _rect_gap(x, y, walls[w]) < clearance:
             return True
     return False
 
