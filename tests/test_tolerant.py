@@ -8,11 +8,13 @@ import numpy as np
 import pytest
 from scipy.stats import mannwhitneyu
 
+from physswarm.controllers import tolerant as tolerant_rule
+from physswarm.controllers import turing as turing_rule
 from physswarm.controllers.tolerant import TolerantController
 from physswarm.controllers.turing import TuringController
 from physswarm.core.contract import PerfectChannel
 from physswarm.core.view import Memory, routed_view
-from physswarm.runner.run import run
+from physswarm.runner.run import make_substrate, run
 from physswarm.scenario import world as worlds
 from physswarm.testing import assert_no_regression
 
@@ -64,6 +66,23 @@ def test_a_neighbour_remembered_after_it_left_refuses_no_safe_move_it_cannot_mer
         assert face in (-1, 2)
 
 
+def test_a_face_whose_neighbour_has_left_is_a_target_again():
+    # a neighbour on face 2 was remembered and has left: faces 0 and 1 are one run, and the
+    # guard allows face 2 with that neighbour gone (were it still there, the move would bump
+    # into it), so the tolerant rule decides as the paper's rule does on what it senses now
+    before, now = [2, 1, 3, -1, -1, -1], [2, 1, -1, -1, -1, -1]
+    into_the_face = 0
+    for seed in range(20):
+        noise = TuringController(PARAMS).draw_move_noise(np.random.default_rng(seed), 1)
+        expected = decide(TuringController(PARAMS), [one_module(now, None)], noise)
+        into_the_face += expected == 2
+        tolerant = TolerantController(PARAMS)
+        memory = Memory.of_controller(tolerant, 1)
+        assert decide(tolerant, [one_module(before, memory), one_module(now, memory)],
+                      noise) == expected
+    assert into_the_face >= 3  # the paper's rule does pick face 2 from here
+
+
 def test_with_recall_0_and_on_a_safe_spot_it_moves_as_the_paper_s_rule():
     one_run = [1, 2, -1, -1, -1, -1]
     moved = 0
@@ -90,6 +109,46 @@ def test_a_view_of_no_modules_reads_and_writes_no_memory():
     noise = tolerant.draw_move_noise(np.random.default_rng(0), 0)
     assert tolerant.moves(view, PerfectChannel(), np.zeros(0), noise).shape == (0,)
     assert tolerant.potentials(view, PerfectChannel(), np.random.default_rng(0)).shape == (0,)
+
+
+def ring_round_a_failed_module(leave_out: int | None = None):
+    """A lattice with six active modules round an inactive one (a failed module: its cell
+    reads blocked), every other module far away and alone; with `leave_out`, that member of
+    the ring too. Returns the ring's view and, per row, the face its blocked cell is on."""
+    sub = make_substrate("lattice", worlds.validate({"R": 2, "light": False,
+                                                     "controller": "tolerant"}),
+                         np.random.default_rng(0))
+    around = sub.grid.neighbours
+    centre = next(m for m in range(sub.n_modules) if (sub.occupant[around[sub.cell[m]]] >= 0).all())
+    ring = [int(m) for m in sub.occupant[around[sub.cell[centre]]]]
+    blocked_face = [(k + 3) % 6 for k in range(6)]  # the member on the centre's face k
+    if leave_out is not None:
+        del ring[leave_out], blocked_face[leave_out]
+    alone = [m for m in range(sub.n_modules) if m != centre and m not in ring]
+    for i, m in enumerate(alone):
+        sub.occupant[sub.cell[m]] = -1
+        sub.cell[m] = sub.grid.cell(2 + 4 * i, 2)
+        sub.occupant[sub.cell[m]] = m
+    sub.active[centre] = False
+    return sub.view(np.array(ring)), blocked_face
+
+
+def test_a_ring_round_a_failed_module_is_found_closed_and_only_one_member_may_leave_it():
+    view, blocked_face = ring_round_a_failed_module()
+    rings = tolerant_rule.closed_rings(view, PerfectChannel())
+    assert rings.tolist() == [1 << face for face in blocked_face]
+    # the paper's rule: each member sees two runs, one each side of the failed module: frozen
+    assert turing_rule.allowed_targets(view).tolist() == [0] * 6
+    allowed = turing_rule.allowed_targets(tolerant_rule.ring_merged(view, rings))
+    leaves = [face == tolerant_rule.RING_EXIT_FACE for face in blocked_face]
+    assert [bool(a) for a in allowed] == leaves
+    # and with a member gone the ring is open: no count comes round, nothing changes
+    view, _ = ring_round_a_failed_module(leave_out=2)
+    rings = tolerant_rule.closed_rings(view, PerfectChannel())
+    assert rings.tolist() == [0] * 5
+    np.testing.assert_array_equal(
+        turing_rule.allowed_targets(tolerant_rule.ring_merged(view, rings)),
+        turing_rule.allowed_targets(view))
 
 
 #: The quick suite's small light case: 37 modules, 14 cells from the light.
