@@ -31,10 +31,11 @@ so the two runs are joined the other way round, and the one member with the bloc
 
 The potentials, the force and everything else are the paper's rule on what the module senses
 now; with recall = 0 and rings = false it is the paper's rule exactly. What it costs: two
-integers of memory per module, and 30 more exchange rounds a step of one small integer per
-face. A module's memory is its own (`physswarm.core.view.RowMemory`): no identity, coordinate
-or count enters it; the face numbers it reads are every module's alike (a shared compass, as
-on the lattice and between disks whose rotation is locked).
+integers of memory per module, and, while a module is on a ring, 30 more exchange rounds a
+step of one small integer per face. A module's memory is its own
+(`physswarm.core.view.RowMemory`): no identity, coordinate or count enters it; the face
+numbers it reads are every module's alike (a shared compass, as on the lattice and between
+disks whose rotation is locked).
 """
 
 from __future__ import annotations
@@ -87,8 +88,12 @@ def closed_rings(view: FaceView, channel: MessageChannel) -> np.ndarray:
     is a closed ring, every member heard. A miss or a lost message only shortens a count.
     """
     member = ring_members(view)
-    count = member.astype(np.int64)
+    # opened in every step, since an imperfect channel draws its losses here; read only when
+    # some module is on a ring
     hops = channel.exchange(view, np.tile(np.arange(FACES), (len(view), RING_HOPS)))
+    if not member.any():
+        return np.zeros(len(view), dtype=np.int64)
+    count = member.astype(np.int64)
     for hop in range(RING_HOPS):
         before = np.zeros_like(count)
         for face in range(FACES):  # read face b - 1 for the ring round face b = face + 1
@@ -138,8 +143,14 @@ def guarded_view(view: FaceView, words: np.ndarray, recall: int) -> FaceView:
     they touch now or did in a remembered sensing."""
     occupied_bits, linked_bits = recalled(words, recall)
     occupied = view.occupied | (turing.faces_of(occupied_bits) & ~view.blocked)
-    linked = (view.linked | turing.faces_of(linked_bits)) & occupied & occupied[:, NEXT_FACE]
-    return dataclasses.replace(view, occupied=occupied, linked=linked)
+    return with_occupied(view, occupied, view.linked | turing.faces_of(linked_bits))
+
+
+def with_occupied(view: FaceView, occupied: np.ndarray, linked: np.ndarray) -> FaceView:
+    """`view` with these faces occupied, two side by side touching where `linked` says so and
+    both are occupied."""
+    return dataclasses.replace(view, occupied=occupied,
+                               linked=linked & occupied & occupied[:, NEXT_FACE])
 
 
 def remembered_allowed(present: FaceView, guarded: FaceView, guard: str) -> np.ndarray:
@@ -154,8 +165,7 @@ def remembered_allowed(present: FaceView, guarded: FaceView, guard: str) -> np.n
             continue
         occupied = guarded.occupied.copy()
         occupied[:, face] = False
-        linked = guarded.linked & occupied & occupied[:, NEXT_FACE]
-        without = dataclasses.replace(guarded, occupied=occupied, linked=linked)
+        without = with_occupied(guarded, occupied, guarded.linked)
         left = (turing.allowed_targets(without, guard) >> face) & 1 == 1
         allowed |= np.where(rows & left, 1 << face, 0)
     return allowed
